@@ -1,10 +1,12 @@
 # The core libraries, one concept per folder; dependencies point one way:
 #   core <- numerics <- optics <- materials, models <- tracer <- measurement <- cli
+#   io (result files written atomically, plots through gnuplot) serves campaign and the commands.
 # Optics knows nothing of meshes or Modbus.
 
 
 add_subdirectory(core)
 add_subdirectory(numerics)
+add_subdirectory(io)
 add_subdirectory(optics)
 add_subdirectory(materials)
 add_subdirectory(models)

@@ -1,8 +1,8 @@
 #include "campaign/merl.h"
 
 #include "campaign/checksum.h"
-#include "campaign/outputs.h"
 #include "core/conventions.h"
+#include "io/files.h"
 
 #include <fmt/format.h>
 
@@ -130,7 +130,7 @@ void MerlTable::write(const std::filesystem::path& file) const {
   const std::int32_t dims[3] = {kThetaHalfBins, kThetaDiffBins, kPhiDiffBins};  // little-endian hosts, as MERL's
   std::memcpy(bytes.data(), dims, sizeof dims);
   std::memcpy(bytes.data() + sizeof dims, values_.data(), values_.size() * sizeof(double));
-  write_file_atomically(file, bytes);
+  io::write_file_atomically(file, bytes);
 }
 
 MerlTable MerlTable::read(const std::filesystem::path& file) {

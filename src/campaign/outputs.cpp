@@ -1,23 +1,23 @@
 #include "campaign/outputs.h"
 
+#include "io/files.h"
+#include "io/gnuplot.h"
+
 #include <fmt/format.h>
 
-#include <cerrno>
 #include <chrono>
 #include <cmath>
-#include <cstring>
-#include <fcntl.h>
 #include <fstream>
 #include <set>
-#include <spawn.h>
 #include <stdexcept>
-#include <sys/wait.h>
-#include <unistd.h>
-
-extern char** environ;
 
 namespace gonio::campaign {
 namespace {
+
+using io::gnuplot_quote;
+using io::run_gnuplot;
+using io::write_file_atomically;
+using io::write_text;
 
 double now_unix_s() {
   return std::chrono::duration<double>(std::chrono::system_clock::now().time_since_epoch()).count();
@@ -57,81 +57,11 @@ std::string light_file_stem(const LightPosition& light) {
                      light.wavelength_nm);
 }
 
-// The terminal line every script starts with: pngcairo where gnuplot has it, png otherwise.
-constexpr const char* kTerminal =
-    "if (strstrt(GPVAL_TERMINALS, \"pngcairo\") > 0) {\n"
-    "  set terminal pngcairo size 960,640 enhanced font \"Sans,11\"\n"
-    "} else {\n"
-    "  set terminal png size 960,640\n"
-    "}\n";
-
-std::string gnuplot_quote(const std::string& text) {
-  std::string quoted = "\"";
-  for (char c : text) quoted += (c == '"' || c == '\\') ? std::string("\\") + c : std::string(1, c);
-  return quoted + "\"";
-}
-
-void write_text(const std::filesystem::path& file, const std::string& text) {
-  std::ofstream out(file, std::ios::binary);
-  out << text;
-  if (!out) throw std::runtime_error(fmt::format("cannot write {}", file.string()));
-}
-
-// Runs `gnuplot SCRIPT` in `directory`, its output in gnuplot.log. Empty on success, else a warning.
-std::string run_gnuplot(const std::filesystem::path& directory, const std::string& script) {
-  posix_spawn_file_actions_t actions;
-  posix_spawn_file_actions_init(&actions);
-  posix_spawn_file_actions_addchdir_np(&actions, directory.c_str());
-  posix_spawn_file_actions_addopen(&actions, 1, "gnuplot.log", O_WRONLY | O_CREAT | O_APPEND, 0644);
-  posix_spawn_file_actions_adddup2(&actions, 1, 2);
-  std::string program = "gnuplot", argument = script;
-  char* argv[] = {program.data(), argument.data(), nullptr};
-  pid_t pid = 0;
-  const int rc = posix_spawnp(&pid, "gnuplot", &actions, nullptr, argv, environ);
-  posix_spawn_file_actions_destroy(&actions);
-  if (rc != 0)
-    return fmt::format("gnuplot could not be started ({}); the data and {} are in {}, run gnuplot there to plot",
-                       std::strerror(rc), script, directory.string());
-  int status = 0;
-  while (::waitpid(pid, &status, 0) < 0 && errno == EINTR) {
-  }
-  if (!WIFEXITED(status) || WEXITSTATUS(status) != 0)
-    return fmt::format("gnuplot failed on {} (see {})", (directory / script).string(),
-                       (directory / "gnuplot.log").string());
-  return {};
-}
-
 bool scan_is(const Campaign& campaign, const PlannedPoint& point, const char* type) {
   return campaign.scans[point.scan].type == type;
 }
 
 }  // namespace
-
-void write_file_atomically(const std::filesystem::path& file, std::string_view content) {
-  const std::filesystem::path temporary = file.string() + ".tmp";
-  const int fd = ::open(temporary.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
-  if (fd < 0) throw std::runtime_error(fmt::format("{}: cannot create: {}", temporary.string(), std::strerror(errno)));
-  std::size_t written = 0;
-  while (written < content.size()) {
-    const ssize_t n = ::write(fd, content.data() + written, content.size() - written);
-    if (n < 0 && errno == EINTR) continue;
-    if (n < 0) {
-      const int error = errno;
-      ::close(fd);
-      throw std::runtime_error(fmt::format("{}: write failed: {}", temporary.string(), std::strerror(error)));
-    }
-    written += std::size_t(n);
-  }
-  if (::fsync(fd) != 0 || ::close(fd) != 0)
-    throw std::runtime_error(fmt::format("{}: fsync failed: {}", temporary.string(), std::strerror(errno)));
-  std::filesystem::rename(temporary, file);
-  const std::filesystem::path directory = file.parent_path().empty() ? "." : file.parent_path();
-  const int dir_fd = ::open(directory.c_str(), O_RDONLY | O_DIRECTORY);
-  if (dir_fd >= 0) {
-    ::fsync(dir_fd);
-    ::close(dir_fd);
-  }
-}
 
 const std::vector<std::string>& results_csv_columns() {
   static const std::vector<std::string> columns{
@@ -307,7 +237,7 @@ PlotReport write_plots(const std::filesystem::path& directory, const Plan& plan,
   if (blocks > 0) {
     write_text(directory / "in_plane.dat", data);
     write_text(directory / "in_plane.gp",
-               std::string(kTerminal) + "set output \"in_plane.png\"\n" +
+               std::string(io::kGnuplotPngTerminal) + "set output \"in_plane.png\"\n" +
                    fmt::format("set title {}\n", gnuplot_quote("In-plane BRDF — " + campaign.name + " (" +
                                                                campaign.sample.spec + ", " +
                                                                campaign.sample.material + ")")) +
@@ -355,7 +285,7 @@ PlotReport write_plots(const std::filesystem::path& directory, const Plan& plan,
     write_text(directory / (stem + ".dat"), map_data);
     const double half_theta = scan.theta_r_step_deg / 2.0, half_phi = scan.phi_r_step_deg / 2.0;
     write_text(directory / (stem + ".gp"),
-               std::string(kTerminal) + fmt::format("set output \"{}.png\"\n", stem) +
+               std::string(io::kGnuplotPngTerminal) + fmt::format("set output \"{}.png\"\n", stem) +
                    fmt::format("set title {}\n", gnuplot_quote("Hemisphere BRDF — " + light_label(light))) +
                    "set xlabel \"φ_r (deg)\"\nset ylabel \"θ_r (deg)\"\n"
                    "set cblabel \"BRDF (1/sr)\"\nset logscale cb\nset format cb \"10^{%L}\"\n"

@@ -16,10 +16,6 @@
 
 namespace gonio::campaign {
 
-// Writes `content` to `file` atomically: a temporary file beside it, fsync, rename, fsync of the
-// directory. Readers see the old file or the new one, never a mix.
-void write_file_atomically(const std::filesystem::path& file, std::string_view content);
-
 // The exact columns of results.csv, in order.
 const std::vector<std::string>& results_csv_columns();
 

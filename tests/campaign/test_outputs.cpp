@@ -257,13 +257,5 @@ TEST_F(OutputsTest, MissingGnuplotIsAWarningNotAFailure) {
   EXPECT_TRUE(std::filesystem::exists(directory_ / "plots" / "in_plane.gp"));
 }
 
-TEST_F(OutputsTest, AtomicWriteReplacesWholeFiles) {
-  const auto file = directory_ / "x.txt";
-  write_file_atomically(file, "first");
-  write_file_atomically(file, "second version");
-  EXPECT_EQ(read_file_bytes(file), "second version");
-  EXPECT_FALSE(std::filesystem::exists(directory_ / "x.txt.tmp"));
-}
-
 }  // namespace
 }  // namespace gonio::campaign

@@ -1,0 +1,1 @@
+gonio_library(gonio_io DEPS fmt::fmt)

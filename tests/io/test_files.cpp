@@ -1,0 +1,63 @@
+// Result files are replaced whole or not at all; gnuplot scripts quote what they are given.
+#include "io/files.h"
+#include "io/gnuplot.h"
+
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <unistd.h>
+
+namespace gonio::io {
+namespace {
+
+std::string read_all(const std::filesystem::path& file) {
+  std::ifstream in(file, std::ios::binary);
+  std::stringstream text;
+  text << in.rdbuf();
+  return text.str();
+}
+
+class FilesTest : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    directory_ = std::filesystem::temp_directory_path() / ("gonio-io-" + std::to_string(::getpid()));
+    std::filesystem::create_directories(directory_);
+  }
+  void TearDown() override { std::filesystem::remove_all(directory_); }
+  std::filesystem::path directory_;
+};
+
+TEST_F(FilesTest, AtomicWriteReplacesWholeFiles) {
+  const auto file = directory_ / "x.txt";
+  write_file_atomically(file, "first");
+  write_file_atomically(file, "second version");
+  EXPECT_EQ(read_all(file), "second version");
+  EXPECT_FALSE(std::filesystem::exists(directory_ / "x.txt.tmp"));
+}
+
+TEST_F(FilesTest, WritesIntoAMissingDirectoryFailNamingTheFile) {
+  const auto file = directory_ / "no-such-dir" / "x.txt";
+  try {
+    write_file_atomically(file, "x");
+    FAIL() << "expected an error";
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find("no-such-dir"), std::string::npos) << e.what();
+  }
+  EXPECT_THROW(write_text(file, "x"), std::runtime_error);
+}
+
+TEST(GnuplotTest, QuotesEscapeQuotesAndBackslashes) {
+  EXPECT_EQ(gnuplot_quote("a \"b\" \\c"), "\"a \\\"b\\\" \\\\c\"");
+}
+
+TEST_F(FilesTest, AFailingScriptIsAWarningNamingTheScript) {
+  write_text(directory_ / "bad.gp", "this is not gnuplot\n");
+  const std::string warning = run_gnuplot(directory_, "bad.gp");
+  EXPECT_FALSE(warning.empty());
+  EXPECT_NE(warning.find("bad.gp"), std::string::npos) << warning;
+}
+
+}  // namespace
+}  // namespace gonio::io
