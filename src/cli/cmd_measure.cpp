@@ -114,12 +114,7 @@ int run(const MeasureOptions& o) {
     one["fill"] = result.fill;
     one["intercepted_fraction"] = result.intercepted_fraction;
     one["eta"] = index.eta_json;
-    one["used"] = {{"fresnel", result.used.fresnel},
-                   {"wavelengths", result.used.wavelengths},
-                   {"periodic_tile", result.used.periodic_tile},
-                   {"cavity_per_ray", result.used.cavity_per_ray},
-                   {"response", result.used.response},
-                   {"threads", result.used.threads}};
+    one["used"] = trace_usage_json(result.used);
     readings.push_back(one);
   }
   if (o.json) {

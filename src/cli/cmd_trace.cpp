@@ -91,19 +91,7 @@ int run_trace(const TraceOptions& options) {
       {"material", options.sample.material.empty() ? nlohmann::json(nullptr) : nlohmann::json(options.sample.material)},
       {"wavelengths_nm", options.sample.wavelengths_nm},
       {"eta", eta_json},
-      {"used",
-       {{"fresnel", used.fresnel},
-        {"wavelengths", used.wavelengths},
-        {"periodic_tile", used.periodic_tile},
-        {"cavity_per_ray", used.cavity_per_ray},
-        {"response", used.response},
-        {"tallies", used.tallies},
-        {"embree_scene_flags", used.embree_scene_flags},
-        {"embree_build_quality", "high"},
-        {"triangles", used.triangles},
-        {"threads", used.threads},
-        {"blocks", used.blocks},
-        {"block_size", used.block_size}}},
+      {"used", trace_usage_json(used)},
   };
   if (options.json) {
     print_json(out);

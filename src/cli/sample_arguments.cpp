@@ -51,4 +51,20 @@ geometry::Microsurface make_sample(const SampleArguments& arguments) {
   }
 }
 
+nlohmann::json trace_usage_json(const tracer::TraceUsage& used) {
+  return {{"fresnel", used.fresnel},
+          {"wavelengths", used.wavelengths},
+          {"periodic_tile", used.periodic_tile},
+          {"cavity_per_ray", used.cavity_per_ray},
+          {"incident_direction_per_ray", used.incident_direction_per_ray},
+          {"response", used.response},
+          {"tallies", used.tallies},
+          {"embree_scene_flags", used.embree_scene_flags},
+          {"embree_build_quality", "high"},
+          {"triangles", used.triangles},
+          {"threads", used.threads},
+          {"blocks", used.blocks},
+          {"block_size", used.block_size}};
+}
+
 }  // namespace gonio::cli

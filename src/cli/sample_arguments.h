@@ -3,6 +3,7 @@
 // SPEC and the facets' index, from a material table at given wavelengths or from --eta/--kappa.
 #include "cli/command.h"
 #include "geometry/microsurface.h"
+#include "tracer/path_tracer.h"
 
 #include <complex>
 #include <optional>
@@ -30,5 +31,8 @@ FacetIndex resolve_facet_index(const SampleArguments& arguments, std::size_t max
 
 // make_microsurface with its std::invalid_argument turned into a UsageError.
 geometry::Microsurface make_sample(const SampleArguments& arguments);
+
+// What a run used (issue 3 §2: "the JSON output lists what the run used"), as the "used" object.
+nlohmann::json trace_usage_json(const tracer::TraceUsage& used);
 
 }  // namespace gonio::cli

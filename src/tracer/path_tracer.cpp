@@ -181,11 +181,25 @@ void trace_block(const RunContext& run, const Facets& facets, std::uint64_t firs
   std::array<double, kMaxWavelengths> weights;
   for (std::uint64_t ray = first_ray; ray < end_ray; ++ray) {
     RayRandomStream random(settings.seed, ray);
-    // Draw order per ray: [frame draws (V-cavity)], origin u0, u1, [diffuse bounces 2 each].
+    // Draw order per ray: [frame point (V-cavity)], [incident direction], origin u0, u1,
+    // [diffuse bounces 2 each]. Each hook draws from the ray's stream only if it wants to.
     RayFrame cavity_frame;
-    if (target.frame_per_ray) cavity_frame = target.frame_per_ray(random);
+    if (target.frame_per_ray) {
+      const glm::dvec2 u = settings.frame_point ? settings.frame_point(ray, random)
+                                                : glm::dvec2(random.uniform(), random.uniform());
+      cavity_frame = target.frame_per_ray(u);
+    }
     const RayFrame& frame = target.frame_per_ray ? cavity_frame : target.frame;
-    glm::dvec3 direction = glm::normalize(frame.scene_from_sample * run.towards_surface_sample);
+    glm::dvec3 towards_surface = run.towards_surface_sample;
+    if (settings.incident_direction_per_ray) {
+      const glm::dvec3 wi = settings.incident_direction_per_ray(ray, random);
+      if (!(wi.z > 0.0)) {  // from below the horizon: never reaches the sample
+        for (std::size_t w = 0; w < wavelengths; ++w) tally.missed[w] += 1.0;
+        continue;
+      }
+      towards_surface = -glm::normalize(wi);
+    }
+    glm::dvec3 direction = glm::normalize(frame.scene_from_sample * towards_surface);
     glm::dvec2 entry;
     if (settings.entry_point) {
       entry = settings.entry_point(ray, random);
@@ -441,6 +455,7 @@ TraceResult run_blocks(const TraceTarget& target, const TraceSettings& settings,
   used.wavelengths = wavelengths;
   used.periodic_tile = target.scene->periodic();
   used.cavity_per_ray = static_cast<bool>(target.frame_per_ray);
+  used.incident_direction_per_ray = static_cast<bool>(settings.incident_direction_per_ray);
   used.response = target.response == SurfaceResponse::Lambertian ? "lambertian" : "specular";
   used.tallies = {"energy"};
   if (settings.tally_bounce_energy) used.tallies.push_back("bounce_energy");

@@ -51,9 +51,10 @@ struct TraceTarget {
   SurfaceResponse response = SurfaceResponse::Specular;
   double lambertian_albedo = 1.0;
   RayFrame frame;  // the same for every ray ...
-  // ... unless this is set: a frame per ray, drawn from the ray's own stream (the V-cavity
-  // ensemble: each ray meets its own cavity, the scene being the one canonical groove).
-  std::function<RayFrame(RayRandomStream&)> frame_per_ray;
+  // ... unless this is set: a frame per ray, a function of a point u of the unit square that the
+  // ray draws (TraceSettings::frame_point; the V-cavity ensemble: each ray meets its own cavity,
+  // the scene being the one canonical groove).
+  std::function<RayFrame(glm::dvec2 u)> frame_per_ray;
 };
 
 // One ray leaving the surface, as handed to an EscapeSink.
@@ -91,6 +92,14 @@ struct TraceSettings {
   // Default (unset): jittered strata in ray order (spatially coherent), the remainder uniform.
   // The measurement may plug in its own (e.g. scrambled Sobol) points here.
   std::function<glm::dvec2(std::uint64_t ray, RayRandomStream& random)> entry_point;
+  // The point of the unit square that picks ray `ray`'s frame when TraceTarget::frame_per_ray is
+  // set. Default (unset): two uniform draws of the ray's stream. The measurement may plug in
+  // scrambled Sobol points here, so the cavity ensemble is sampled as evenly as the beam.
+  std::function<glm::dvec2(std::uint64_t ray, RayRandomStream& random)> frame_point;
+  // ωi of ray `ray` (sample frame, towards the light, need not be normalized), e.g. drawn from a
+  // divergent beam's cone. Default (unset): incident_direction for every ray. A direction at or
+  // below the horizon (z ≤ 0) cannot reach the sample from above: that ray counts as missed.
+  std::function<glm::dvec3(std::uint64_t ray, RayRandomStream& random)> incident_direction_per_ray;
   bool tally_bounce_energy = true;  // per-bounce-count escaped energy
   EscapeSinkFactory escape_sink;    // optional
 };
@@ -119,6 +128,7 @@ struct TraceUsage {
   std::size_t wavelengths = 1;
   bool periodic_tile = false;
   bool cavity_per_ray = false;
+  bool incident_direction_per_ray = false;  // e.g. a divergent beam
   std::string response;  // "specular" | "lambertian"
   std::vector<std::string> tallies;
   std::string embree_scene_flags = "robust";

@@ -49,9 +49,8 @@ TracedSample::TracedSample(const EmbreeDevice& device, const geometry::Microsurf
   if (surface.kind == Kind::VCavity) {
     if (!distribution_) throw std::invalid_argument("TracedSample: V-cavity sample '" + surface.spec + "' has no distribution");
     const optics::MicrofacetDistribution* distribution = distribution_.get();
-    target_.frame_per_ray = [distribution](RayRandomStream& random) {
-      const double u0 = random.uniform(), u1 = random.uniform();
-      return frame_of(geometry::sample_vcavity(*distribution, {u0, u1}));
+    target_.frame_per_ray = [distribution](glm::dvec2 u) {
+      return frame_of(geometry::sample_vcavity(*distribution, {u.x, u.y}));
     };
   }
 }

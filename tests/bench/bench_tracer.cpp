@@ -106,7 +106,7 @@ Throughput run_bare(const BareScene& bare, const TraceTarget& target, const glm:
         const std::uint64_t end = std::min<std::uint64_t>(paths, (block + 1) * block_size);
         for (std::uint64_t ray = block * block_size; ray < end; ++ray) {
           RayRandomStream random(1, ray);
-          const RayFrame frame = target.frame_per_ray ? target.frame_per_ray(random) : target.frame;
+          const RayFrame frame = target.frame_per_ray ? target.frame_per_ray({random.uniform(), random.uniform()}) : target.frame;
           glm::dvec3 d = glm::normalize(frame.scene_from_sample * -wi);
           double u0 = random.uniform(), u1 = random.uniform();
           if (ray < strata_x * strata_y) {

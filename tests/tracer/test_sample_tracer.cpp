@@ -119,6 +119,53 @@ TEST(VCavity, SingleCavityReturnsTheClosedFormSingleBounceFraction) {
   EXPECT_EQ(result.energy.leaked_rays, 0u);
 }
 
+// TraceSettings::frame_point chooses the ray's cavity and takes no draws of its own: one point
+// for every ray is exactly the fixed frame of that cavity (same entry points, same paths).
+TEST(VCavity, FramePointPicksTheCavityWithoutTakingDraws) {
+  EmbreeDevice device;
+  const TracedSample ensemble(device, geometry::make_microsurface("vcavity:distribution=beckmann,alpha=0.5"));
+  const glm::dvec2 u(0.3, 0.8);
+  auto settings = settings_at(35.0, 20.0, 5000);
+  settings.frame_point = [u](std::uint64_t, RayRandomStream&) { return u; };
+  const auto chosen = ensemble.trace(settings);
+
+  TraceTarget fixed = ensemble.target();
+  fixed.frame = fixed.frame_per_ray(u);
+  fixed.frame_per_ray = nullptr;
+  settings.frame_point = nullptr;
+  const auto reference = trace(fixed, settings);
+  EXPECT_EQ(chosen.energy.bounce_energy, reference.energy.bounce_energy);
+  EXPECT_EQ(chosen.energy.escaped, reference.energy.escaped);
+}
+
+// TraceSettings::incident_direction_per_ray: each ray arrives from its own direction (a flat
+// mirror returns each one's own mirror image); one from below the horizon counts as missed.
+TEST(FlatSample, PerRayIncidentDirectionsAreReflectedEachOnItsOwn) {
+  EmbreeDevice device;
+  const TracedSample sample(device, geometry::make_microsurface("flat"));
+  const auto wi_of = [](std::uint64_t ray) {
+    if (ray % 10 == 9) return glm::dvec3(1.0, 0.0, -0.1);  // below the horizon
+    return direction_from_degrees(5.0 + double(ray % 7) * 10.0, double(ray % 5) * 60.0);
+  };
+  auto settings = settings_at(30.0, 0.0, 1000);
+  settings.block_size = 100000;  // one block: the sink sees rays in order
+  settings.incident_direction_per_ray = [&](std::uint64_t ray, RayRandomStream&) { return wi_of(ray); };
+  settings.escape_sink = [](std::size_t) { return std::make_unique<RecordingSink>(); };
+  const auto result = sample.trace(settings);
+  EXPECT_NEAR(result.energy.missed[0], 0.1, 1e-15);
+  EXPECT_NEAR(result.energy.escaped[0], 0.9, 1e-15);
+  EXPECT_TRUE(result.used.incident_direction_per_ray);
+  const auto& directions = static_cast<const RecordingSink&>(*result.sinks.at(0)).directions;
+  ASSERT_EQ(directions.size(), 900u);
+  std::size_t next = 0;
+  for (std::uint64_t ray = 0; ray < 1000; ++ray) {
+    if (ray % 10 == 9) continue;
+    const glm::dvec3 wi = wi_of(ray);
+    const glm::dvec3 expected(-wi.x, -wi.y, wi.z);
+    EXPECT_LT(glm::length(directions[next++] - expected), 1e-12) << ray;
+  }
+}
+
 // A flat gold sample at 550 nm reflects exactly the Fresnel reflectance of gold.
 TEST(FlatSample, GoldReflectsItsFresnelReflectance) {
   EmbreeDevice device;
