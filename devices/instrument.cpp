@@ -28,6 +28,7 @@ std::string_view command_name(std::uint16_t code) {
     case Command::home: return "HOME";
     case Command::stop: return "STOP";
     case Command::reset_alarm: return "RESET_ALARM";
+    case Command::measure_hemisphere: return "MEASURE_HEMISPHERE";
   }
   return "unknown";
 }
@@ -134,6 +135,14 @@ std::optional<Refusal> Instrument::update_settings(const InstrumentSettings& req
   if (next.rays_per_exposure == 0) return bad_value("rays_per_exposure must be > 0");
   if (!(next.aperture_half_angle_deg > 0.0 && next.aperture_half_angle_deg <= 10.0))
     return bad_value(fmt::format("detector aperture {}° is outside (0, 10]", next.aperture_half_angle_deg));
+  if (next.hemisphere_theta_bins < 1 || next.hemisphere_theta_bins > tally::max_theta_bins)
+    return bad_value(fmt::format("hemisphere θ bins {} outside [1, {}]", next.hemisphere_theta_bins, tally::max_theta_bins));
+  if (next.hemisphere_phi_bins < 1 || next.hemisphere_phi_bins > tally::max_phi_bins)
+    return bad_value(fmt::format("hemisphere φ bins {} outside [1, {}]", next.hemisphere_phi_bins, tally::max_phi_bins));
+  if (next.hemisphere_theta_bins * next.hemisphere_phi_bins > tally::max_cells)
+    return bad_value(fmt::format("hemisphere grid {} x {} = {} cells exceeds the tally block's {}",
+                                 next.hemisphere_theta_bins, next.hemisphere_phi_bins,
+                                 next.hemisphere_theta_bins * next.hemisphere_phi_bins, tally::max_cells));
   if (!(next.time_scale >= 0.0 && std::isfinite(next.time_scale)))
     return bad_value(fmt::format("time scale {} must be finite and ≥ 0", next.time_scale));
   if (next.time_scale != settings_.time_scale) {
@@ -170,13 +179,14 @@ std::optional<Refusal> Instrument::command(std::uint16_t code) {
   const double now = clock_.now_s();
   update_motion_state(now);
   const auto cmd = static_cast<Command>(code);
-  const bool known = code >= static_cast<std::uint16_t>(Command::move) && code <= static_cast<std::uint16_t>(Command::reset_alarm);
+  const bool known =
+      code >= static_cast<std::uint16_t>(Command::move) && code <= static_cast<std::uint16_t>(Command::measure_hemisphere);
   if (!known) return refuse(ModbusException::illegal_data_value, AlarmCode::none, fmt::format("unknown command {}", code));
   const bool busy = any_axis_moving(now) || measuring_;
   if (busy && cmd != Command::stop)
     return refuse(ModbusException::server_busy, AlarmCode::none,
                   fmt::format("{} while {}", command_name(code), measuring_ ? "measuring" : "moving"));
-  if ((cmd == Command::move || cmd == Command::measure) && !homed_)
+  if ((cmd == Command::move || cmd == Command::measure || cmd == Command::measure_hemisphere) && !homed_)
     return refuse(ModbusException::illegal_data_value, AlarmCode::not_homed, fmt::format("{} before HOME", command_name(code)));
 
   switch (cmd) {
@@ -215,22 +225,34 @@ std::optional<Refusal> Instrument::command(std::uint16_t code) {
       alarm_ = AlarmCode::none;
       spdlog::info("instrument: RESET_ALARM");
       break;
-    case Command::measure: {
-      const MeasurementRequest request{axes_[light_theta].position_deg(now), axes_[light_phi].position_deg(now),
-                                       axes_[detector_theta].position_deg(now), axes_[detector_phi].position_deg(now),
-                                       axes_[sample_rotation].position_deg(now), settings_.wavelength_nm,
-                                       settings_.aperture_half_angle_deg, settings_.rays_per_exposure,
-                                       settings_.measurement_seed};
+    case Command::measure:
+    case Command::measure_hemisphere: {
+      PendingMeasurement pending;
+      pending.request = {axes_[light_theta].position_deg(now), axes_[light_phi].position_deg(now),
+                         axes_[detector_theta].position_deg(now), axes_[detector_phi].position_deg(now),
+                         axes_[sample_rotation].position_deg(now), settings_.wavelength_nm,
+                         settings_.aperture_half_angle_deg, settings_.rays_per_exposure,
+                         settings_.measurement_seed};
+      pending.hemisphere = cmd == Command::measure_hemisphere;
+      pending.theta_bins = settings_.hemisphere_theta_bins;
+      pending.phi_bins = settings_.hemisphere_phi_bins;
       measuring_ = true;
       measurement_cancelled_ = false;
       result_valid_ = false;
+      tally_.reset();
       pending_injected_failure_ = injected_failures_ > 0;
       if (injected_failures_ > 0) --injected_failures_;
-      pending_request_ = request;
+      const MeasurementRequest& request = pending.request;
+      if (pending.hemisphere)
+        spdlog::info("instrument: MEASURE_HEMISPHERE at light ({:.4f}°, {:.4f}°), {} x {} bins, {} nm, {} rays, seed {}",
+                     request.light_theta_deg, request.light_phi_deg, pending.theta_bins, pending.phi_bins,
+                     request.wavelength_nm, request.rays, request.seed);
+      else
+        spdlog::info("instrument: MEASURE at light ({:.4f}°, {:.4f}°) detector ({:.4f}°, {:.4f}°), {} nm, {} rays, seed {}",
+                     request.light_theta_deg, request.light_phi_deg, request.detector_theta_deg,
+                     request.detector_phi_deg, request.wavelength_nm, request.rays, request.seed);
+      pending_request_ = pending;
       work_ready_.notify_one();
-      spdlog::info("instrument: MEASURE at light ({:.4f}°, {:.4f}°) detector ({:.4f}°, {:.4f}°), {} nm, {} rays, seed {}",
-                   request.light_theta_deg, request.light_phi_deg, request.detector_theta_deg,
-                   request.detector_phi_deg, request.wavelength_nm, request.rays, request.seed);
       break;
     }
     case Command::none: break;
@@ -244,20 +266,48 @@ Command Instrument::last_command() const {
   return last_command_;
 }
 
+namespace {
+
+// The result registers of a hemispherical exposure: the hemisphere as one detector of solid
+// angle 2π and projected solid angle π, so brdf = ρ/π (the Lambertian-equivalent BRDF) and
+// detector_signal = ρ, the directional-hemispherical reflectance.
+MeasurementResult summary_of(const HemisphereTally& tally) {
+  MeasurementResult result{tally.reflectance, tally.reflectance / kPi, tally.reflectance_stderr / kPi};
+  result.cosine_corrected_brdf = tally.reflectance / (2.0 * kPi);
+  result.single_bounce_brdf = tally.single_bounce_reflectance / kPi;
+  result.multiple_bounce_brdf = tally.multiple_bounce_reflectance / kPi;
+  result.solid_angle_sr = 2.0 * kPi;
+  return result;
+}
+
+}  // namespace
+
 void Instrument::worker_loop() {
   std::unique_lock lock(mutex_);
   for (;;) {
     work_ready_.wait(lock, [this] { return shutting_down_ || pending_request_.has_value(); });
     if (shutting_down_) return;
-    const MeasurementRequest request = *pending_request_;
+    const PendingMeasurement pending = *pending_request_;
+    const MeasurementRequest& request = pending.request;
     const bool injected_failure = pending_injected_failure_;
     pending_request_.reset();
     std::optional<MeasurementResult> result;
+    std::shared_ptr<HemisphereTally> tally;
     std::string failure;
     lock.unlock();  // the backend may take seconds: status reads go on meanwhile
     try {
       if (injected_failure) throw std::runtime_error("injected failure (fault_fail_next_measurements)");
-      result = backend_->measure(request);
+      if (pending.hemisphere) {
+        tally = std::make_shared<HemisphereTally>(backend_->measure_hemisphere(request, pending.theta_bins, pending.phi_bins));
+        if (tally->theta_bins != pending.theta_bins || tally->phi_bins != pending.phi_bins ||
+            tally->brdf.size() != tally->cells() || tally->brdf_stderr.size() != tally->cells())
+          throw std::runtime_error(fmt::format("backend returned a {} x {} tally of {} values for a {} x {} request",
+                                               tally->theta_bins, tally->phi_bins, tally->brdf.size(),
+                                               pending.theta_bins, pending.phi_bins));
+        result = summary_of(*tally);
+      } else {
+        result = backend_->measure(request);
+      }
       if (!std::isfinite(result->brdf) || !std::isfinite(result->detector_signal) || !std::isfinite(result->brdf_stderr))
         throw std::runtime_error(fmt::format("backend returned a non-finite result (brdf {}, signal {}, stderr {})",
                                              result->brdf, result->detector_signal, result->brdf_stderr));
@@ -273,13 +323,26 @@ void Instrument::worker_loop() {
       result_ = *result;
       result_seed_ = static_cast<std::uint32_t>(request.seed);
       result_valid_ = true;
+      result_kind_ = pending.hemisphere ? ResultKind::hemisphere : ResultKind::detector;
+      tally_ = std::move(tally);
       ++measurement_count_;
-      spdlog::info("instrument: measurement {} done: brdf {:.6g} ± {:.3g} 1/sr", measurement_count_, result_.brdf, result_.brdf_stderr);
+      spdlog::info("instrument: measurement {} done: brdf {:.6g} ± {:.3g} 1/sr{}", measurement_count_, result_.brdf,
+                   result_.brdf_stderr, pending.hemisphere ? " (hemisphere)" : "");
     } else {
       alarm_ = AlarmCode::measurement_failed;
       spdlog::error("instrument: measurement failed (alarm 4): {}", failure);
     }
   }
+}
+
+std::shared_ptr<const HemisphereTally> Instrument::tally() const {
+  std::lock_guard lock(mutex_);
+  return measuring_ || !result_valid_ ? nullptr : tally_;
+}
+
+bool Instrument::measuring() const {
+  std::lock_guard lock(mutex_);
+  return measuring_;
 }
 
 InstrumentSnapshot Instrument::snapshot() const {
@@ -298,6 +361,11 @@ InstrumentSnapshot Instrument::snapshot() const {
   s.measurement_count = measurement_count_;
   s.result_seed = result_seed_;
   s.simulated_time_s = now;
+  s.result_kind = result_kind_;
+  if (result_valid_ && tally_) {
+    s.tally_theta_bins = tally_->theta_bins;
+    s.tally_phi_bins = tally_->phi_bins;
+  }
   return s;
 }
 

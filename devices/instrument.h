@@ -34,6 +34,8 @@ struct InstrumentSettings {
   double aperture_half_angle_deg = 0.0;
   double time_scale = 1.0;
   std::uint32_t measurement_seed = 0;
+  int hemisphere_theta_bins = tally::default_theta_bins;  // MEASURE_HEMISPHERE's grid
+  int hemisphere_phi_bins = tally::default_phi_bins;
 };
 
 // What the input registers show.
@@ -45,6 +47,8 @@ struct InstrumentSnapshot {
   std::uint32_t measurement_count = 0;
   std::uint32_t result_seed = 0;
   double simulated_time_s = 0.0;
+  ResultKind result_kind = ResultKind::none;   // of the result registers (none until the first)
+  int tally_theta_bins = 0, tally_phi_bins = 0;  // the held tally's grid; 0 unless result_kind is hemisphere
 };
 
 // Simulated seconds: real elapsed time × time scale, re-based whenever the scale changes; at
@@ -77,7 +81,8 @@ class Instrument {
 
   InstrumentSettings settings() const;
   // Validates every field of `next` (targets against limits and the horizon, wavelength against
-  // the backend's range, rays > 0, aperture in (0, 10], time scale ≥ 0) and applies all of them,
+  // the backend's range, rays > 0, aperture in (0, 10], time scale ≥ 0, the hemisphere grid within
+  // tally::max_theta_bins × max_phi_bins and max_cells) and applies all of them,
   // or none: the first violation is returned (and its alarm raised).
   std::optional<Refusal> update_settings(const InstrumentSettings& next);
 
@@ -85,6 +90,10 @@ class Instrument {
   Command last_command() const;
 
   InstrumentSnapshot snapshot() const;
+  // The last result's hemispherical tally, or nullptr while measuring or when the last result is
+  // not a valid hemispherical one (never measured, a plain MEASURE since, failed or discarded).
+  std::shared_ptr<const HemisphereTally> tally() const;
+  bool measuring() const;
 
   // Fault injection: the next `count` MEASUREs fail (alarm 4) without calling the backend.
   void fail_next_measurements(std::uint16_t count);
@@ -121,10 +130,17 @@ class Instrument {
   std::uint32_t measurement_count_ = 0;
   std::uint32_t result_seed_ = 0;
   std::uint16_t injected_failures_ = 0;
+  ResultKind result_kind_ = ResultKind::none;
+  std::shared_ptr<const HemisphereTally> tally_;  // set with a valid hemispherical result
 
   // The measurement worker: one pending request at a time.
+  struct PendingMeasurement {
+    MeasurementRequest request;
+    bool hemisphere = false;
+    int theta_bins = 0, phi_bins = 0;
+  };
   std::condition_variable work_ready_;
-  std::optional<MeasurementRequest> pending_request_;
+  std::optional<PendingMeasurement> pending_request_;
   bool pending_injected_failure_ = false;
   bool shutting_down_ = false;
   std::thread worker_;

@@ -152,6 +152,13 @@ InstrumentConfig load_instrument_config(const std::filesystem::path& file) {
     config.seed = static_cast<std::uint32_t>(r.integer("seed", config.seed, 0, 0xffffffffLL));
     r.reject_unknown_keys();
   }
+  if (const toml::table* t = top.table("beam")) {
+    TableReader r(*t, name, "beam.");
+    config.beam_divergence_half_angle_deg =
+        r.number("divergence_half_angle_deg", config.beam_divergence_half_angle_deg, 0.0, 10.0);
+    config.beam_spot_diameter_mm = r.number("spot_diameter_mm", config.beam_spot_diameter_mm, 0.0, 1e6);
+    r.reject_unknown_keys();
+  }
   if (const toml::table* t = top.table("modbus")) {
     TableReader r(*t, name, "modbus.");
     auto& m = config.modbus;

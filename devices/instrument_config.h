@@ -39,6 +39,12 @@ struct InstrumentConfig {
   double aperture_half_angle_deg = 2.0;
   std::uint32_t rays_per_exposure = 100000;
   std::uint32_t seed = 1;
+  // The light source's beam. Divergence: half-angle of the cone of directions around ωi (0:
+  // collimated). Spot: diameter on the sample in mm; the tracer's sample units are mm (a mesh's
+  // coordinates are read as millimetres), so it reaches measurement::Beam::spot_diameter as is;
+  // 0 means the beam exactly fills the sample, and periodic samples ignore it (the tile repeats).
+  double beam_divergence_half_angle_deg = 0.0;  // [0, 10]
+  double beam_spot_diameter_mm = 0.0;           // ≥ 0
   ModbusEndpointConfig modbus;
   std::string source;  // file it was read from, for logs
 };

@@ -17,6 +17,12 @@ std::string_view table_name(RegisterTable table) { return table == RegisterTable
 
 // "holding register 0-1 (light_theta_target)" for a block that starts at a known register.
 std::string describe_block(RegisterTable table, int address, int count) {
+  if (table == RegisterTable::input && address >= tally::brdf_base) {
+    const bool stderr_plane = address >= tally::brdf_stderr_base;
+    const int offset = address - (stderr_plane ? tally::brdf_stderr_base : tally::brdf_base);
+    return fmt::format("input registers {}-{} (tally {} cells {}-{})", address, address + count - 1,
+                       stderr_plane ? "brdf_stderr" : "brdf", offset / 2, (offset + count - 1) / 2);
+  }
   const Register* reg = find_register(table, address);
   if (reg && reg->address == address && reg->words() == count) return describe(*reg);
   if (count == 1) return fmt::format("{} register {}{}", table_name(table), address, reg ? fmt::format(" ({})", reg->name) : "");
@@ -196,6 +202,9 @@ InstrumentStatus InstrumentClient::read_status() {
   s.simulated_time_s = decode_u32(r.data() + input::simulated_clock_ms.address) / 1000.0;
   s.wavelength_min_nm = f32(input::wavelength_min_nm);
   s.wavelength_max_nm = f32(input::wavelength_max_nm);
+  s.result_kind = static_cast<ResultKind>(r[input::result_kind.address]);
+  s.tally_theta_bins = r[input::tally_theta_bins.address];
+  s.tally_phi_bins = r[input::tally_phi_bins.address];
   return s;
 }
 
@@ -255,14 +264,47 @@ void InstrumentClient::configure_detector(const DetectorSettings& settings) {
   write_u32(holding::measurement_seed, settings.seed);
 }
 
-InstrumentStatus InstrumentClient::measure(std::chrono::milliseconds timeout) {
+InstrumentStatus InstrumentClient::measure(std::chrono::milliseconds timeout) { return run_measurement(Command::measure, timeout); }
+
+HemisphereGrid InstrumentClient::measure_hemisphere(int theta_bins, int phi_bins, std::chrono::milliseconds timeout) {
+  if (theta_bins < 0 || theta_bins > 0xFFFF || phi_bins < 0 || phi_bins > 0xFFFF)
+    throw std::invalid_argument(fmt::format("hemisphere grid {} x {}: bin counts must fit a u16 register", theta_bins, phi_bins));
+  write_registers(holding::hemisphere_theta_bins.address,
+                  {static_cast<std::uint16_t>(theta_bins), static_cast<std::uint16_t>(phi_bins)});
+  run_measurement(Command::measure_hemisphere, timeout);
+  return read_tally();
+}
+
+HemisphereGrid InstrumentClient::read_tally() {
+  HemisphereGrid grid;
+  grid.status = read_status();
+  if (grid.status.result_kind != ResultKind::hemisphere || !grid.status.result_valid())
+    throw std::runtime_error(fmt::format("instrument {}: no hemispherical result is held (result kind {}, status 0x{:02X})",
+                                         endpoint_, static_cast<int>(grid.status.result_kind), grid.status.status));
+  grid.theta_bins = grid.status.tally_theta_bins;
+  grid.phi_bins = grid.status.tally_phi_bins;
+  const int cells = grid.theta_bins * grid.phi_bins;
+  constexpr int kCellsPerRead = MODBUS_MAX_READ_REGISTERS / 2;  // 62 cells = 124 registers
+  for (auto [base, plane] : {std::pair{tally::brdf_base, &grid.brdf}, std::pair{tally::brdf_stderr_base, &grid.brdf_stderr}}) {
+    plane->reserve(std::size_t(cells));
+    for (int first = 0; first < cells; first += kCellsPerRead) {
+      const int n = std::min(kCellsPerRead, cells - first);
+      const auto words = read_registers(RegisterTable::input, base + 2 * first, 2 * n);
+      for (int k = 0; k < n; ++k) plane->push_back(decode_f32(words.data() + 2 * k));
+    }
+  }
+  return grid;
+}
+
+InstrumentStatus InstrumentClient::run_measurement(Command cmd, std::chrono::milliseconds timeout) {
   const std::uint32_t before = read_u32(input::measurement_count);
-  command(Command::measure);
+  command(cmd);
   const InstrumentStatus s = wait_until(
       [before](const InstrumentStatus& s) { return !s.measuring() && (s.measurement_count != before || s.alarmed()); },
-      timeout, "MEASURE (result)");
+      timeout, fmt::format("{} (result)", command_name(static_cast<std::uint16_t>(cmd))));
   if (s.measurement_count == before)
-    throw MeasurementFailed(fmt::format("instrument {}: MEASURE failed: alarm {} ({})", endpoint_,
+    throw MeasurementFailed(fmt::format("instrument {}: {} failed: alarm {} ({})", endpoint_,
+                                        command_name(static_cast<std::uint16_t>(cmd)),
                                         static_cast<int>(s.alarm), alarm_name(s.alarm)));
   return s;
 }

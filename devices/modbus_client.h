@@ -77,6 +77,15 @@ struct DetectorSettings {
   std::uint32_t seed;
 };
 
+// A hemispherical tally as read back over the link (HemisphereTally's grid, f32 precision) and
+// the status read right after the result was ready.
+struct HemisphereGrid {
+  int theta_bins = 0, phi_bins = 0;
+  std::vector<double> brdf, brdf_stderr;  // 1/sr, cell k = θ bin · phi_bins + φ bin
+  InstrumentStatus status;                // result registers: brdf = ρ/π, detector_signal = ρ
+  double at(int theta_bin, int phi_bin) const { return brdf[std::size_t(theta_bin) * std::size_t(phi_bins) + std::size_t(phi_bin)]; }
+};
+
 class InstrumentClient {
  public:
   // `endpoint` is "HOST:PORT" for TCP or a serial device path ("/dev/ttyUSB0", "/dev/pts/3") for RTU.
@@ -113,6 +122,11 @@ class InstrumentClient {
   void configure_detector(const DetectorSettings& settings);
   // MEASURE at the current position and wait for the result (throws MeasurementFailed on alarm 4).
   InstrumentStatus measure(std::chrono::milliseconds timeout);
+  // MEASURE_HEMISPHERE over theta_bins × phi_bins at the current position (the detector arm is not
+  // used), wait for the result and read the tally block (read_tally).
+  HemisphereGrid measure_hemisphere(int theta_bins, int phi_bins, std::chrono::milliseconds timeout);
+  // The held tally: its grid from the status, then both planes in chunks of ≤ 124 registers (FC04).
+  HemisphereGrid read_tally();
   void stop() { command(Command::stop); }
   void reset_alarm() { command(Command::reset_alarm); }
   void set_time_scale(double time_scale) { write_f32(holding::time_scale, static_cast<float>(time_scale)); }
@@ -124,6 +138,8 @@ class InstrumentClient {
   // error for `what` (e.g. "write holding register 16 (command) = 1 (MOVE)").
   void transact(const std::function<int()>& call, const std::string& what);
   void check_type(const Register& reg, RegisterType type) const;
+  // MEASURE or MEASURE_HEMISPHERE, then wait for measurement_count to move (or alarm 4).
+  InstrumentStatus run_measurement(Command cmd, std::chrono::milliseconds timeout);
 
   std::string endpoint_;
   ClientOptions options_;

@@ -53,7 +53,7 @@ ModbusServer::ModbusServer(const InstrumentConfig& config, const MeasurementBack
   server_id_ = fmt::format("{} (gonio {}), backend {}", config.name, GONIO_VERSION, instrument_->backend_name());
   if (server_id_.size() > 240) server_id_.resize(240);  // the byte count is one byte
   if (pipe2(wake_pipe_, O_CLOEXEC | O_NONBLOCK) != 0) throw std::runtime_error("modbus server: pipe2 failed");
-  mapping_ = modbus_mapping_new_start_address(0, 0, 0, 0, 0, holding::table_size, 0, input::table_size);
+  mapping_ = modbus_mapping_new_start_address(0, 0, 0, 0, 0, holding::table_size, 0, tally::input_space);
   if (!mapping_) throw std::runtime_error("modbus server: cannot allocate the register mapping");
 
   if (tcp()) {

@@ -68,6 +68,8 @@ void RegisterBank::holding_image(std::uint16_t* image) const {
   put(image, holding::command, static_cast<std::uint16_t>(instrument_.last_command()));
   put(image, holding::time_scale, s.time_scale);
   put(image, holding::measurement_seed, s.measurement_seed);
+  put(image, holding::hemisphere_theta_bins, s.hemisphere_theta_bins);
+  put(image, holding::hemisphere_phi_bins, s.hemisphere_phi_bins);
   put(image, holding::fault_delay_next_reply_ms, faults_.delay_next_reply_ms);
   put(image, holding::fault_drop_next_requests, faults_.drop_next_requests);
   put(image, holding::fault_exception_code, faults_.exception_code);
@@ -93,9 +95,52 @@ void RegisterBank::input_image(std::uint16_t* image) const {
   put(image, input::wavelength_min_nm, wl_min);
   put(image, input::wavelength_max_nm, wl_max);
   put(image, input::result_seed, s.result_seed);
+  put(image, input::result_kind, static_cast<std::uint16_t>(s.result_kind));
+  put(image, input::tally_theta_bins, s.tally_theta_bins);
+  put(image, input::tally_phi_bins, s.tally_phi_bins);
+}
+
+std::optional<BankError> RegisterBank::read_tally(int address, int count, std::uint16_t* out) const {
+  if (count < 1 || count > MODBUS_MAX_READ_REGISTERS)
+    return BankError{ModbusException::illegal_data_value,
+                     fmt::format("input registers: quantity {} is outside [1, {}]", count, MODBUS_MAX_READ_REGISTERS)};
+  const bool stderr_plane = address >= tally::brdf_stderr_base;
+  const int base = stderr_plane ? tally::brdf_stderr_base : tally::brdf_base;
+  const char* plane = stderr_plane ? "brdf_stderr" : "brdf";
+  const int offset = address - base;
+  if (offset >= 2 * tally::max_cells || offset + count > 2 * tally::max_cells)
+    return BankError{ModbusException::illegal_data_address,
+                     fmt::format("input registers {}-{} leave the tally block's {} plane ({}-{})", address,
+                                 address + count - 1, plane, base, base + 2 * tally::max_cells - 1)};
+  if (offset % 2 != 0 || count % 2 != 0)
+    return BankError{ModbusException::illegal_data_address,
+                     fmt::format("block {}-{} splits a 32-bit tally cell ({} plane cells start at even offsets from {})",
+                                 address, address + count - 1, plane, base)};
+  if (instrument_.measuring())
+    return BankError{ModbusException::server_busy, "tally block: a measurement is running"};
+  const std::shared_ptr<const HemisphereTally> held = instrument_.tally();
+  if (!held)
+    return BankError{ModbusException::illegal_data_address,
+                     fmt::format("input registers {}-{}: no hemispherical result is held (MEASURE_HEMISPHERE first)",
+                                 address, address + count - 1)};
+  const int first_cell = offset / 2, cells = count / 2;
+  if (first_cell + cells > static_cast<int>(held->cells()))
+    return BankError{ModbusException::illegal_data_address,
+                     fmt::format("input registers {}-{}: cells {}-{} are past the held {} x {} tally ({} cells, {} "
+                                 "plane {}-{})",
+                                 address, address + count - 1, first_cell, first_cell + cells - 1, held->theta_bins,
+                                 held->phi_bins, held->cells(), plane, base, base + 2 * int(held->cells()) - 1)};
+  const std::vector<double>& values = stderr_plane ? held->brdf_stderr : held->brdf;
+  for (int k = 0; k < cells; ++k) {
+    const auto words = encode_f32(static_cast<float>(values[std::size_t(first_cell + k)]));
+    out[2 * k] = words[0];
+    out[2 * k + 1] = words[1];
+  }
+  return std::nullopt;
 }
 
 std::optional<BankError> RegisterBank::read(RegisterTable table, int address, int count, std::uint16_t* out) {
+  if (table == RegisterTable::input && address >= tally::brdf_base) return read_tally(address, count, out);
   if (auto error = check_block(table, address, count, MODBUS_MAX_READ_REGISTERS)) return error;
   std::array<std::uint16_t, std::max(holding::table_size, input::table_size)> image{};
   if (table == RegisterTable::holding)
@@ -123,6 +168,10 @@ std::optional<BankError> RegisterBank::write(int address, int count, const std::
   if (overlaps(holding::time_scale, address, count)) next.time_scale = get(image.data(), holding::time_scale);
   if (overlaps(holding::measurement_seed, address, count))
     next.measurement_seed = static_cast<std::uint32_t>(get(image.data(), holding::measurement_seed));
+  if (overlaps(holding::hemisphere_theta_bins, address, count))
+    next.hemisphere_theta_bins = image[holding::hemisphere_theta_bins.address];
+  if (overlaps(holding::hemisphere_phi_bins, address, count))
+    next.hemisphere_phi_bins = image[holding::hemisphere_phi_bins.address];
   if (overlaps(holding::fault_exception_code, address, count)) {
     const auto code = image[holding::fault_exception_code.address];
     if (code > 0x0B)

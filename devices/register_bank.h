@@ -28,7 +28,8 @@ class RegisterBank {
  public:
   explicit RegisterBank(Instrument& instrument) : instrument_(instrument) {}
 
-  // FC03 / FC04: `count` registers from `address` into `out`.
+  // FC03 / FC04: `count` registers from `address` into `out`. Input addresses from
+  // tally::brdf_base on are the hemispherical tally block (registers.h).
   std::optional<BankError> read(RegisterTable table, int address, int count, std::uint16_t* out);
   // FC06 / FC16 (holding registers): all values are validated before any is applied; a command
   // in the block runs after the other registers of the block are applied.
@@ -39,6 +40,7 @@ class RegisterBank {
 
  private:
   std::optional<BankError> check_block(RegisterTable table, int address, int count, int max_count) const;
+  std::optional<BankError> read_tally(int address, int count, std::uint16_t* out) const;
   void holding_image(std::uint16_t* image) const;  // holding::table_size registers
   void input_image(std::uint16_t* image) const;    // input::table_size registers
 

@@ -40,6 +40,10 @@ constexpr Register command{RegisterTable::holding, 16, RegisterType::u16, "comma
 // Extras (gonio-specific).
 constexpr Register time_scale{RegisterTable::holding, 17, RegisterType::f32, "time_scale"};
 constexpr Register measurement_seed{RegisterTable::holding, 19, RegisterType::u32, "measurement_seed"};
+// The hemispherical (imaging) detector's tally grid for MEASURE_HEMISPHERE: bins uniform in θo
+// on [0°, 90°] and in φo on [0°, 360°), φo from the instrument's +x (not the sample's).
+constexpr Register hemisphere_theta_bins{RegisterTable::holding, 21, RegisterType::u16, "hemisphere_theta_bins"};
+constexpr Register hemisphere_phi_bins{RegisterTable::holding, 22, RegisterType::u16, "hemisphere_phi_bins"};
 // Fault injection ("magic" registers for testing clients; see REGISTERS.md).
 constexpr Register fault_delay_next_reply_ms{RegisterTable::holding, 100, RegisterType::u16, "fault_delay_next_reply_ms"};
 constexpr Register fault_drop_next_requests{RegisterTable::holding, 101, RegisterType::u16, "fault_drop_next_requests"};
@@ -49,10 +53,11 @@ constexpr Register fault_fail_next_measurements{RegisterTable::holding, 104, Reg
 
 inline constexpr std::array all{light_theta_target, light_phi_target, detector_theta_target, detector_phi_target,
                                 sample_rotation_target, wavelength_nm, rays_per_exposure, detector_aperture_deg,
-                                command, time_scale, measurement_seed, fault_delay_next_reply_ms,
+                                command, time_scale, measurement_seed, hemisphere_theta_bins,
+                                hemisphere_phi_bins, fault_delay_next_reply_ms,
                                 fault_drop_next_requests, fault_exception_code, fault_exception_count,
                                 fault_fail_next_measurements};
-inline constexpr std::uint16_t table_size = 105;  // addresses 0 .. table_size-1 (with holes: 21-99)
+inline constexpr std::uint16_t table_size = 105;  // addresses 0 .. table_size-1 (with holes: 23-99)
 }  // namespace holding
 
 namespace input {
@@ -76,26 +81,56 @@ constexpr Register simulated_clock_ms{RegisterTable::input, 28, RegisterType::u3
 constexpr Register wavelength_min_nm{RegisterTable::input, 30, RegisterType::f32, "wavelength_min_nm"};
 constexpr Register wavelength_max_nm{RegisterTable::input, 32, RegisterType::f32, "wavelength_max_nm"};
 constexpr Register result_seed{RegisterTable::input, 34, RegisterType::u32, "result_seed"};
+// What the result registers hold (ResultKind) and, for a hemispherical result, its tally grid.
+constexpr Register result_kind{RegisterTable::input, 36, RegisterType::u16, "result_kind"};
+constexpr Register tally_theta_bins{RegisterTable::input, 37, RegisterType::u16, "tally_theta_bins"};
+constexpr Register tally_phi_bins{RegisterTable::input, 38, RegisterType::u16, "tally_phi_bins"};
 
 inline constexpr std::array all{status, alarm_code, light_theta_actual, light_phi_actual, detector_theta_actual,
                                 detector_phi_actual, sample_rotation_actual, detector_signal, brdf, brdf_stderr,
                                 measurement_count, cosine_corrected_brdf, single_bounce_brdf,
                                 multiple_bounce_brdf, solid_angle_sr, simulated_clock_ms, wavelength_min_nm,
-                                wavelength_max_nm, result_seed};
-inline constexpr std::uint16_t table_size = 36;
+                                wavelength_max_nm, result_seed, result_kind, tally_theta_bins, tally_phi_bins};
+inline constexpr std::uint16_t table_size = 39;  // the status block: one FC04 read (≤ 125)
 }  // namespace input
+
+// The hemispherical tally block (input registers, FC04, outside input::table_size): cell
+// k = θ bin · φ bins + φ bin holds its BRDF as f32 at brdf_base + 2k and its standard uncertainty
+// at brdf_stderr_base + 2k, both 1/sr. Only the cells of the held tally are readable; read it in
+// chunks of ≤ 125 registers that do not split a value.
+namespace tally {
+inline constexpr int max_theta_bins = 180;
+inline constexpr int max_phi_bins = 360;
+inline constexpr int max_cells = 8192;  // θ bins × φ bins (e.g. 90 × 90, 45 × 180)
+inline constexpr std::uint16_t brdf_base = 1000;          // .. 1000 + 2·8192 − 1 = 17383
+inline constexpr std::uint16_t brdf_stderr_base = 20000;  // .. 36383
+inline constexpr int input_space = brdf_stderr_base + 2 * max_cells;  // input addresses the server maps
+inline constexpr int default_theta_bins = 45, default_phi_bins = 90;  // power-on: 2° × 4° bins
+}  // namespace tally
+
 
 // The register that covers `address` in `table`, or nullptr for a hole / past the end.
 const Register* find_register(RegisterTable table, int address);
 
 // Command register values.
-enum class Command : std::uint16_t { none = 0, move = 1, measure = 2, home = 3, stop = 4, reset_alarm = 5 };
+enum class Command : std::uint16_t {
+  none = 0,
+  move = 1,
+  measure = 2,
+  home = 3,
+  stop = 4,
+  reset_alarm = 5,
+  measure_hemisphere = 6,  // the whole hemisphere at once (an imaging detector): the tally block
+};
+
+// Input register result_kind: what the last result was.
+enum class ResultKind : std::uint16_t { none = 0, detector = 1, hemisphere = 2 };
 
 // Status register bits.
 namespace status_bit {
 constexpr std::uint16_t ready = 1u << 0;         // idle (no motion, no measurement) and no alarm latched
 constexpr std::uint16_t moving = 1u << 1;        // an axis is moving (MOVE, HOME or a STOP deceleration)
-constexpr std::uint16_t measuring = 1u << 2;     // a MEASURE runs on the measurement worker
+constexpr std::uint16_t measuring = 1u << 2;     // a MEASURE or MEASURE_HEMISPHERE runs on the worker
 constexpr std::uint16_t result_valid = 1u << 3;  // result registers hold the last finished measurement
 constexpr std::uint16_t alarm = 1u << 4;         // alarm_code != 0 (latched until RESET_ALARM)
 constexpr std::uint16_t homed = 1u << 5;         // HOME has completed

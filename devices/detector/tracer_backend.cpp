@@ -1,5 +1,10 @@
 #include "devices/detector/tracer_backend.h"
 
+#include "core/conventions.h"
+
+#include <fmt/format.h>
+
+#include <algorithm>
 #include <cmath>
 #include <limits>
 
@@ -17,16 +22,20 @@ double azimuth_in_sample_frame(double phi_deg, double sample_rotation_deg) {
 
 TracerBackend::TracerBackend(const InstrumentConfig& config)
     : sample_spec_(config.sample_spec),
+      beam_divergence_half_angle_deg_(config.beam_divergence_half_angle_deg),
+      beam_spot_diameter_(config.beam_spot_diameter_mm),
       material_name_(config.material),
       surface_(geometry::make_microsurface(config.sample_spec)) {
   if (!is_perfect_mirror(material_name_)) material_ = &materials::find_material(material_name_);
   sample_ = std::make_unique<tracer::TracedSample>(device_, surface_);
 }
 
-MeasurementResult TracerBackend::measure(const MeasurementRequest& request) {
+const measurement::LightPositionTrace& TracerBackend::trace_for(const MeasurementRequest& request) {
   measurement::MeasurementSettings settings;
   settings.beam.theta_i_deg = request.light_theta_deg;
   settings.beam.phi_i_deg = azimuth_in_sample_frame(request.light_phi_deg, request.sample_rotation_deg);
+  settings.beam.divergence_half_angle_deg = beam_divergence_half_angle_deg_;
+  settings.beam.spot_diameter = beam_spot_diameter_;  // mm = sample units
   settings.detectors = {{request.detector_theta_deg,
                          azimuth_in_sample_frame(request.detector_phi_deg, request.sample_rotation_deg)}};
   settings.aperture_half_angle_deg = request.aperture_half_angle_deg;
@@ -36,6 +45,7 @@ MeasurementResult TracerBackend::measure(const MeasurementRequest& request) {
     settings.eta = {material_->index_at(request.wavelength_nm)};
     settings.wavelengths_nm = {request.wavelength_nm};
   }
+  last_settings_ = settings;
 
   const LightKey key{settings.beam.theta_i_deg, settings.beam.phi_i_deg, request.wavelength_nm, request.rays,
                      request.seed};
@@ -46,7 +56,13 @@ MeasurementResult TracerBackend::measure(const MeasurementRequest& request) {
     kept_trace_ = measurement::trace_light_position(*sample_, settings);
     kept_key_ = key;
   }
-  const auto reading = measurement::read_detectors(kept_trace_, settings.detectors, settings.aperture_half_angle_deg).front();
+  return kept_trace_;
+}
+
+MeasurementResult TracerBackend::measure(const MeasurementRequest& request) {
+  const measurement::LightPositionTrace& trace = trace_for(request);
+  const auto reading =
+      measurement::read_detectors(trace, last_settings_.detectors, last_settings_.aperture_half_angle_deg).front();
 
   MeasurementResult result;
   result.detector_signal = reading.signal.value;
@@ -57,6 +73,94 @@ MeasurementResult TracerBackend::measure(const MeasurementRequest& request) {
   result.multiple_bounce_brdf = reading.multiple_bounce_brdf.value;
   result.solid_angle_sr = reading.solid_angle_sr;
   return result;
+}
+
+namespace {
+
+// Σw and Σw² of the escaping rays one replicate put into one bin (or the whole hemisphere).
+struct BinSums {
+  double sum = 0.0, sum_of_squares = 0.0;
+  void add(double w) {
+    sum += w;
+    sum_of_squares += w * w;
+  }
+};
+
+// Φ/Φ_inc of one bin and its standard uncertainty, by the rule of measurement.h: Owen-scrambled
+// Sobol replicates give the spread of the replicate means, plain Monte Carlo the per-ray variance
+// of the pooled weighted rays (the rule read_detectors applies to a detector cone).
+std::pair<double, double> fraction_estimate(const measurement::LightPositionTrace& trace,
+                                            const std::vector<std::vector<BinSums>>& per_replicate, std::size_t bin) {
+  const double replicates = static_cast<double>(per_replicate.size());
+  if (trace.sampling == measurement::Sampling::Sobol) {
+    double sum = 0.0, sum_of_squares = 0.0;
+    for (std::size_t r = 0; r < per_replicate.size(); ++r) {
+      const double mean = per_replicate[r][bin].sum / static_cast<double>(trace.replicates[r].rays);
+      sum += mean;
+      sum_of_squares += mean * mean;
+    }
+    const double value = sum / replicates;
+    const double variance = replicates > 1 ? std::max(0.0, (sum_of_squares - sum * sum / replicates) / (replicates - 1.0)) : 0.0;
+    return {value, std::sqrt(variance / replicates)};
+  }
+  const double rays = static_cast<double>(trace.rays);
+  BinSums pooled;
+  for (const auto& sums : per_replicate) {
+    pooled.sum += sums[bin].sum;
+    pooled.sum_of_squares += sums[bin].sum_of_squares;
+  }
+  const double value = pooled.sum / rays;
+  const double variance = rays > 1 ? std::max(0.0, pooled.sum_of_squares / rays - value * value) * rays / (rays - 1.0) : 0.0;
+  return {value, std::sqrt(variance / rays)};
+}
+
+}  // namespace
+
+HemisphereTally TracerBackend::measure_hemisphere(const MeasurementRequest& request, int theta_bins, int phi_bins) {
+  if (theta_bins < 1 || phi_bins < 1)
+    throw std::invalid_argument(fmt::format("hemisphere grid {} x {}: bin counts must be ≥ 1", theta_bins, phi_bins));
+  const measurement::LightPositionTrace& trace = trace_for(request);
+  HemisphereTally tally;
+  tally.theta_bins = theta_bins;
+  tally.phi_bins = phi_bins;
+  const std::size_t cells = tally.cells();
+  // Bins [0, cells): the grid; then the whole hemisphere, its single- and multiple-bounce parts.
+  const std::size_t all = cells, single = cells + 1, multiple = cells + 2;
+  const double rotation_rad = radians_from_degrees(request.sample_rotation_deg);
+  std::vector<std::vector<BinSums>> per_replicate;
+  for (const measurement::EscapedRays& replicate : trace.replicates) {
+    std::vector<BinSums> sums(cells + 3);
+    for (std::size_t e = 0; e < replicate.directions.size(); ++e) {
+      const glm::dvec3 d(replicate.directions[e]);  // sample frame; escaping rays have z > 0
+      const double theta = std::acos(std::clamp(d.z, -1.0, 1.0));
+      // The tally is in the instrument's frame: the sample frame turned back by the stage's ψ.
+      double phi = std::atan2(d.y, d.x) + rotation_rad;
+      phi = std::fmod(phi, 2.0 * kPi);
+      if (phi < 0.0) phi += 2.0 * kPi;
+      const int theta_bin = std::clamp(int(theta / (0.5 * kPi) * theta_bins), 0, theta_bins - 1);
+      const int phi_bin = std::clamp(int(phi / (2.0 * kPi) * phi_bins), 0, phi_bins - 1);
+      const double weight = replicate.weights[e * trace.wavelengths];  // one wavelength per request
+      sums[std::size_t(theta_bin) * std::size_t(phi_bins) + std::size_t(phi_bin)].add(weight);
+      sums[all].add(weight);
+      sums[replicate.bounces[e] == 1 ? single : multiple].add(weight);
+    }
+    per_replicate.push_back(std::move(sums));
+  }
+  tally.brdf.resize(cells);
+  tally.brdf_stderr.resize(cells);
+  for (int t = 0; t < theta_bins; ++t) {
+    const double projected_sr = tally.projected_solid_angle_sr(t);
+    for (int p = 0; p < phi_bins; ++p) {
+      const std::size_t cell = std::size_t(t) * std::size_t(phi_bins) + std::size_t(p);
+      const auto [fraction, fraction_stderr] = fraction_estimate(trace, per_replicate, cell);
+      tally.brdf[cell] = fraction / projected_sr;
+      tally.brdf_stderr[cell] = fraction_stderr / projected_sr;
+    }
+  }
+  std::tie(tally.reflectance, tally.reflectance_stderr) = fraction_estimate(trace, per_replicate, all);
+  tally.single_bounce_reflectance = fraction_estimate(trace, per_replicate, single).first;
+  tally.multiple_bounce_reflectance = fraction_estimate(trace, per_replicate, multiple).first;
+  return tally;
 }
 
 std::pair<double, double> TracerBackend::wavelength_range_nm() const {

@@ -5,7 +5,12 @@
 // The sample stage rotates the sample by ψ about its normal, so in the sample's own frame the
 // light and the detector sit at azimuths φ − ψ. The last light position's escaping rays are kept:
 // a MEASURE that changes only the detector (the common case of a scan) is read from them without
-// re-tracing, exactly as if traced again with the same seed.
+// re-tracing, exactly as if traced again with the same seed. MEASURE_HEMISPHERE bins the same kept
+// rays over the whole hemisphere (HemisphereTally, measurement_backend.h), so a hemispherical
+// exposure and a MEASURE at the same light position and seed read one trace.
+//
+// The beam's divergence and spot come from the profile (InstrumentConfig::beam_*): mm are the
+// tracer's sample units, so the spot diameter passes through unchanged.
 #include "devices/instrument_config.h"
 #include "devices/measurement_backend.h"
 #include "geometry/microsurface.h"
@@ -26,11 +31,14 @@ class TracerBackend final : public MeasurementBackend {
   explicit TracerBackend(const InstrumentConfig& config);
 
   MeasurementResult measure(const MeasurementRequest& request) override;
+  HemisphereTally measure_hemisphere(const MeasurementRequest& request, int theta_bins, int phi_bins) override;
   std::pair<double, double> wavelength_range_nm() const override;
   std::string name() const override;
 
   // How many MEASUREs were served from the kept trace (for tests and logs).
   std::uint64_t reused_traces() const { return reused_traces_; }
+  // The settings of the last MEASURE or MEASURE_HEMISPHERE (beam included), for tests and logs.
+  const measurement::MeasurementSettings& last_settings() const { return last_settings_; }
 
  private:
   struct LightKey {
@@ -40,7 +48,13 @@ class TracerBackend final : public MeasurementBackend {
     bool operator==(const LightKey&) const = default;
   };
 
+  // The settings of `request` and its light position's trace (traced now, or the kept one).
+  const measurement::LightPositionTrace& trace_for(const MeasurementRequest& request);
+
   std::string sample_spec_;
+  double beam_divergence_half_angle_deg_ = 0.0;
+  double beam_spot_diameter_ = 0.0;  // sample units (mm)
+  measurement::MeasurementSettings last_settings_;
   std::string material_name_;
   const materials::MaterialTable* material_ = nullptr;
   tracer::EmbreeDevice device_;

@@ -9,6 +9,7 @@ import json
 import math
 import struct
 import sys
+import time
 
 from pymodbus.client import ModbusTcpClient
 from pymodbus.other_message import ReportSlaveIdRequest
@@ -51,12 +52,28 @@ def main():
     out["actual"] = floats(status.registers[2:12])
     out["count"] = (status.registers[18] << 16) | status.registers[19]
     # Exceptions come back as objects with isError(), not as raised errors.
-    out["exc_unmapped"] = exception_code(client.read_holding_registers(21, 1, slave=1))
+    out["exc_unmapped"] = exception_code(client.read_holding_registers(23, 1, slave=1))
     out["exc_split"] = exception_code(client.read_input_registers(3, 2, slave=1))
     out["exc_nan"] = exception_code(client.write_registers(0, words(math.nan), slave=1))
     out["exc_horizon"] = exception_code(client.write_registers(4, words(95.0), slave=1))
     out["exc_unknown_command"] = exception_code(client.write_register(16, 9, slave=1))
     out["exc_function"] = exception_code(client.read_coils(0, 1, slave=1))
+    # The hemispherical tally block: refused before a hemispherical result exists, then a 3 x 4
+    # MEASURE_HEMISPHERE (command 6) read from input registers 1000 (BRDF) and 20000 (uncertainty).
+    out["exc_no_tally"] = exception_code(client.read_input_registers(1000, 2, slave=1))
+    out["write_bins"] = exception_code(client.write_registers(21, [3, 4], slave=1))
+    out["measure_hemisphere"] = exception_code(client.write_register(16, 6, slave=1))
+    deadline = time.monotonic() + 5.0
+    while time.monotonic() < deadline:
+        regs = client.read_input_registers(18, 2, slave=1).registers
+        if ((regs[0] << 16) | regs[1]) == 1:
+            break
+        time.sleep(0.01)
+    kind = client.read_input_registers(36, 3, slave=1).registers
+    out["result_kind"], out["tally_bins"] = kind[0], kind[1:3]
+    out["tally_brdf"] = floats(client.read_input_registers(1000, 24, slave=1).registers)
+    out["tally_stderr"] = floats(client.read_input_registers(20000, 24, slave=1).registers)
+    out["exc_past_tally"] = exception_code(client.read_input_registers(1024, 2, slave=1))
     ident = client.execute(ReportSlaveIdRequest(unit=1))
     # The reply's data: server id byte, run indicator (0xFF = ON), then the text.
     data = ident.identifier if not ident.isError() else b"\0\0"

@@ -33,6 +33,20 @@ class LambertianTestBackend : public MeasurementBackend {
     result.solid_angle_sr = omega;
     return result;
   }
+  // Every bin of a diffuser reads ρ/π exactly (the bin BRDF is averaged over its projected solid
+  // angle); the hemispherical reflectance is ρ.
+  HemisphereTally measure_hemisphere(const MeasurementRequest&, int theta_bins, int phi_bins) override {
+    std::this_thread::sleep_for(delay_);
+    HemisphereTally tally;
+    tally.theta_bins = theta_bins;
+    tally.phi_bins = phi_bins;
+    tally.brdf.assign(tally.cells(), albedo_ / kPi);
+    tally.brdf_stderr.assign(tally.cells(), 0.0);
+    tally.reflectance = albedo_;
+    tally.single_bounce_reflectance = albedo_;
+    tally.multiple_bounce_reflectance = 0.0;
+    return tally;
+  }
   std::pair<double, double> wavelength_range_nm() const override { return {300.0, 1000.0}; }
   std::string name() const override { return "lambertian-test-double"; }
 

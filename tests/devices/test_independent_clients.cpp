@@ -78,7 +78,7 @@ TEST(IndependentClients, Mbpoll) {
   EXPECT_EQ(v[8], "180") << r.out;  // detector φ at home
   EXPECT_EQ(client.read_status().actual_deg[detector_phi], 180.0);
   // Exceptions reach mbpoll as failures with the Modbus text.
-  r = run(mbpoll(port, "-t 4 -r 21 127.0.0.1"));
+  r = run(mbpoll(port, "-t 4 -r 23 127.0.0.1"));
   EXPECT_NE(r.status, 0);
   EXPECT_NE(r.out.find("Illegal data address"), std::string::npos) << r.out;
   r = run(mbpoll(port, "-t 4:float -B -r 0 127.0.0.1 95"));
@@ -123,6 +123,17 @@ TEST(IndependentClients, Pymodbus) {
   EXPECT_EQ(j["exc_horizon"], 3);
   EXPECT_EQ(j["exc_unknown_command"], 3);
   EXPECT_EQ(j["exc_function"], 1);
+  // The tally block of a 3 x 4 hemispherical exposure of the ρ = 0.8 diffuser: f = ρ/π in every bin.
+  EXPECT_EQ(j["exc_no_tally"], 2);
+  EXPECT_EQ(j["write_bins"], 0);
+  EXPECT_EQ(j["measure_hemisphere"], 0);
+  EXPECT_EQ(j["result_kind"], static_cast<int>(ResultKind::hemisphere));
+  EXPECT_EQ(j["tally_bins"], nlohmann::json::array({3, 4}));
+  const auto tally = j["tally_brdf"].get<std::vector<double>>();
+  ASSERT_EQ(tally.size(), 12u);
+  for (double f : tally) EXPECT_FLOAT_EQ(f, static_cast<float>(0.8 / gonio::kPi));
+  for (double u : j["tally_stderr"].get<std::vector<double>>()) EXPECT_EQ(u, 0.0);
+  EXPECT_EQ(j["exc_past_tally"], 2);
   EXPECT_EQ(j["server_id"], s.server.server_id());
   EXPECT_EQ(j["server_id_byte"], kServerIdByte);
   EXPECT_EQ(j["run_indicator"], 0xFF);

@@ -50,6 +50,25 @@ TEST(InstrumentConfig, DefaultProfileLoads) {
   EXPECT_EQ(c.axes[detector_phi].home_deg, 180.0);
   EXPECT_EQ(c.axes[light_phi].start_deg, 0.0);  // defaults to home_deg
   EXPECT_EQ(c.material, "Au");
+  EXPECT_EQ(c.beam_divergence_half_angle_deg, 0.0);
+  EXPECT_EQ(c.beam_spot_diameter_mm, 0.0);
+}
+
+TEST(InstrumentConfig, BeamKeysAreReadAndChecked) {
+  const std::string text = default_text();
+  const auto path = std::filesystem::temp_directory_path() / ("gonio_instrument_beam_" + std::to_string(::getpid()) + ".toml");
+  std::ofstream(path) << replaced(replaced(text, "divergence_half_angle_deg = 0.0", "divergence_half_angle_deg = 0.5"),
+                                  "spot_diameter_mm = 0.0", "spot_diameter_mm = 3");
+  const InstrumentConfig c = load_instrument_config(path);
+  std::filesystem::remove(path);
+  EXPECT_EQ(c.beam_divergence_half_angle_deg, 0.5);
+  EXPECT_EQ(c.beam_spot_diameter_mm, 3.0);
+  std::string e = load_error(replaced(text, "divergence_half_angle_deg = 0.0", "divergence_half_angle_deg = 12"));
+  EXPECT_NE(e.find(".toml:29: beam.divergence_half_angle_deg: 12 is outside [0, 10]"), std::string::npos) << e;
+  e = load_error(replaced(text, "spot_diameter_mm = 0.0", "spot_diameter_mm = -1"));
+  EXPECT_NE(e.find(".toml:30: beam.spot_diameter_mm: -1 is outside"), std::string::npos) << e;
+  e = load_error(replaced(text, "spot_diameter_mm = 0.0", "spot_diameter_mm = 1.0\nwaist_mm = 2"));
+  EXPECT_NE(e.find("beam.waist_mm: unknown key"), std::string::npos) << e;
 }
 
 TEST(InstrumentConfig, ErrorsNameFileLineAndKey) {

@@ -140,10 +140,11 @@ TEST(ModbusServer, ExceptionsIllegalFunctionAndAddress) {
   EXPECT_EQ(RawClient::exception_of(modbus_write_bit(c.ctx, 0, 1)), kIllegalFunction);
   EXPECT_EQ(RawClient::exception_of(modbus_write_and_read_registers(c.ctx, 0, 1, r, 0, 1, r)), kIllegalFunction);
   // Unmapped: the hole after the extras, past the end of both tables.
-  EXPECT_EQ(RawClient::exception_of(modbus_read_registers(c.ctx, 21, 1, r)), kIllegalAddress);
+  EXPECT_EQ(RawClient::exception_of(modbus_read_registers(c.ctx, 23, 1, r)), kIllegalAddress);
   EXPECT_EQ(RawClient::exception_of(modbus_read_registers(c.ctx, 105, 1, r)), kIllegalAddress);
-  EXPECT_EQ(RawClient::exception_of(modbus_read_input_registers(c.ctx, 36, 1, r)), kIllegalAddress);
-  EXPECT_EQ(RawClient::exception_of(modbus_read_registers(c.ctx, 15, 8, r)), kIllegalAddress);  // runs into 21
+  EXPECT_EQ(RawClient::exception_of(modbus_read_input_registers(c.ctx, 39, 1, r)), kIllegalAddress);
+  EXPECT_EQ(RawClient::exception_of(modbus_read_input_registers(c.ctx, 999, 1, r)), kIllegalAddress);
+  EXPECT_EQ(RawClient::exception_of(modbus_read_registers(c.ctx, 17, 8, r)), kIllegalAddress);  // runs into 23
   EXPECT_EQ(RawClient::exception_of(modbus_write_register(c.ctx, 50, 1)), kIllegalAddress);
   // Blocks that split a 32-bit value, reading and writing.
   EXPECT_EQ(RawClient::exception_of(modbus_read_registers(c.ctx, 1, 2, r)), kIllegalAddress);
@@ -298,7 +299,7 @@ TEST(ModbusServer, FaultInjection) {
     FAIL();
   } catch (const ConnectionError& e) {
     EXPECT_NE(std::string(e.what()).find("no answer within 200 ms"), std::string::npos) << e.what();
-    EXPECT_NE(std::string(e.what()).find("input registers 0-35"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("input registers 0-38"), std::string::npos) << e.what();
   }
   EXPECT_TRUE(client.read_status().homed());
   // A delayed reply (within the timeout) arrives late but intact.
@@ -366,4 +367,104 @@ TEST(ModbusServer, ClientRejectsBadEndpoints) {
   EXPECT_THROW(InstrumentClient("localhost"), std::invalid_argument);
   EXPECT_THROW(InstrumentClient("127.0.0.1:notaport"), std::invalid_argument);
   EXPECT_THROW(InstrumentClient("127.0.0.1:1", ClientOptions{}), ConnectionError);  // nothing listens on port 1
+}
+
+// MEASURE_HEMISPHERE (command 6): the tally grid in holding 21-22, the result in the tally block
+// (input 1000+ BRDF, 20000+ uncertainty), read by the client in chunks of ≤ 124 registers.
+TEST(ModbusServer, HemisphericalExposureReadInChunks) {
+  RunningServer s(test_config(0.0));
+  InstrumentClient client(s.endpoint());
+  client.home(2s);
+  client.move_to({40, 0, 30, 180, 0}, 2s);
+  const HemisphereGrid grid = client.measure_hemisphere(45, 90, 2s);  // 4050 cells: 66 reads per plane
+  ASSERT_EQ(grid.theta_bins, 45);
+  ASSERT_EQ(grid.phi_bins, 90);
+  ASSERT_EQ(grid.brdf.size(), 4050u);
+  ASSERT_EQ(grid.brdf_stderr.size(), 4050u);
+  for (double f : grid.brdf) ASSERT_FLOAT_EQ(f, static_cast<float>(0.8 / gonio::kPi));  // the ρ = 0.8 diffuser
+  EXPECT_EQ(grid.status.result_kind, ResultKind::hemisphere);
+  EXPECT_TRUE(grid.status.result_valid());
+  EXPECT_FLOAT_EQ(grid.status.result.detector_signal, 0.8f);         // ρ
+  EXPECT_FLOAT_EQ(grid.status.result.brdf, float(0.8 / gonio::kPi));  // ρ/π
+  EXPECT_FLOAT_EQ(grid.status.result.solid_angle_sr, float(2 * gonio::kPi));
+  EXPECT_EQ(client.read_u16(holding::hemisphere_theta_bins), 45);
+  EXPECT_EQ(client.read_u16(holding::hemisphere_phi_bins), 90);
+  // The last cell is readable, one past it is not; a plain MEASURE replaces the tally.
+  RawClient c(s.server.port());
+  std::uint16_t r[125];
+  EXPECT_EQ(modbus_read_input_registers(c.ctx, tally::brdf_base + 2 * 4049, 2, r), 2);
+  EXPECT_EQ(modbus_read_input_registers(c.ctx, tally::brdf_stderr_base + 2 * 4049 - 122, 124, r), 124);
+  EXPECT_EQ(RawClient::exception_of(modbus_read_input_registers(c.ctx, tally::brdf_base + 2 * 4050, 2, r)), kIllegalAddress);
+  EXPECT_EQ(RawClient::exception_of(modbus_read_input_registers(c.ctx, tally::brdf_base + 2 * 4049, 4, r)), kIllegalAddress);
+  EXPECT_EQ(RawClient::exception_of(modbus_read_input_registers(c.ctx, tally::brdf_base + 1, 2, r)), kIllegalAddress);  // splits
+  client.measure(2s);
+  EXPECT_EQ(client.read_status().result_kind, ResultKind::detector);
+  EXPECT_EQ(RawClient::exception_of(modbus_read_input_registers(c.ctx, tally::brdf_base, 2, r)), kIllegalAddress);
+  EXPECT_THROW(client.read_tally(), std::runtime_error);
+}
+
+TEST(ModbusServer, HemisphericalExposureErrorsNameTheRegister) {
+  RunningServer s(test_config(0.0), loopback_options(), lambertian_factory(300ms));
+  InstrumentClient client(s.endpoint());
+  // Before any hemispherical result: the tally block answers illegal data address.
+  try {
+    client.read_registers(RegisterTable::input, tally::brdf_base, 124);
+    FAIL();
+  } catch (const ModbusError& e) {
+    EXPECT_EQ(e.exception_code(), kIllegalAddress);
+    EXPECT_NE(std::string(e.what()).find("input registers 1000-1123 (tally brdf cells 0-61)"), std::string::npos) << e.what();
+  }
+  // Bad bin counts: 0, past the θ/φ limits, or a grid larger than the block.
+  for (auto [reg, value] : {std::pair{holding::hemisphere_theta_bins, 0}, std::pair{holding::hemisphere_theta_bins, 181},
+                            std::pair{holding::hemisphere_phi_bins, 361}}) {
+    try {
+      client.write_u16(reg, static_cast<std::uint16_t>(value));
+      FAIL() << reg.name << " = " << value;
+    } catch (const ModbusError& e) {
+      EXPECT_EQ(e.exception_code(), kIllegalValue);
+      EXPECT_NE(std::string(e.what()).find(describe(reg)), std::string::npos) << e.what();
+      EXPECT_NE(std::string(e.what()).find("exception 03"), std::string::npos) << e.what();
+    }
+  }
+  try {
+    client.measure_hemisphere(90, 180, 2s);  // 16200 cells > 8192
+    FAIL();
+  } catch (const ModbusError& e) {
+    EXPECT_EQ(e.exception_code(), kIllegalValue);
+    EXPECT_NE(std::string(e.what()).find("holding registers 21-22 (from hemisphere_theta_bins)"), std::string::npos) << e.what();
+  }
+  EXPECT_EQ(client.read_u16(holding::hemisphere_theta_bins), tally::default_theta_bins);  // the block was refused whole
+  // MEASURE_HEMISPHERE before HOME: exception 03, alarm 3 (like MEASURE).
+  try {
+    client.command(Command::measure_hemisphere);
+    FAIL();
+  } catch (const ModbusError& e) {
+    EXPECT_NE(std::string(e.what()).find("MEASURE_HEMISPHERE"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("not homed"), std::string::npos) << e.what();
+  }
+  client.reset_alarm();
+  client.home(2s);
+  // While it measures (300 ms) the tally block is busy (06); a raw client sees the exception.
+  client.write_registers(holding::hemisphere_theta_bins.address, {10, 10});
+  RawClient c(s.server.port());
+  ASSERT_EQ(modbus_write_register(c.ctx, holding::command.address, 6), 1);
+  std::uint16_t r[4];
+  EXPECT_EQ(RawClient::exception_of(modbus_read_input_registers(c.ctx, tally::brdf_base, 2, r)), kBusy);
+  const auto first = client.read_registers(RegisterTable::input, tally::brdf_base, 2);  // the library retries BUSY
+  EXPECT_FLOAT_EQ(decode_f32(first.data()), float(0.8 / gonio::kPi));
+  EXPECT_EQ(client.read_tally().brdf.size(), 100u);
+}
+
+TEST(ModbusServer, BackendWithoutHemisphericalDetectorRaisesAlarm4) {
+  struct PointOnly : MeasurementBackend {
+    MeasurementResult measure(const MeasurementRequest&) override { return {0.1, 0.1, 0.0}; }
+    std::pair<double, double> wavelength_range_nm() const override { return {300, 1000}; }
+    std::string name() const override { return "point-only"; }
+  };
+  RunningServer s(test_config(0.0), loopback_options(),
+                  [](const InstrumentConfig&) { return std::make_unique<PointOnly>(); });
+  InstrumentClient client(s.endpoint());
+  client.home(2s);
+  EXPECT_THROW(client.measure_hemisphere(4, 4, 2s), MeasurementFailed);
+  EXPECT_EQ(client.read_status().alarm, AlarmCode::measurement_failed);
 }

@@ -64,3 +64,62 @@ TEST(TracerBackend, BadConfigurationIsRefusedByName) {
   config.material = "Unobtainium";
   EXPECT_ANY_THROW(TracerBackend backend(config));
 }
+
+// The hemispherical tally: f_bin = Φ_bin / (Φ_inc Ω_bin <cos θ>_bin) is exactly ρ/π for a diffuser in
+// every bin (no finite-aperture factor), the bins' fractions sum to the hemispherical reflectance,
+// and it reads the same kept trace as a MEASURE.
+TEST(TracerBackend, HemisphereOfADiffuserReadsAlbedoOverPiInEveryBin) {
+  InstrumentConfig config;
+  config.sample_spec = "lambertian:albedo=0.5";
+  config.material = "none";
+  TracerBackend backend(config);
+  const auto request = request_at(30, 0, 40, 180);
+  const HemisphereTally tally = backend.measure_hemisphere(request, 9, 12);
+  ASSERT_EQ(tally.cells(), 108u);
+  double sum_of_fractions = 0.0, worst_z = 0.0;
+  for (int t = 0; t < 9; ++t)
+    for (int p = 0; p < 12; ++p) {
+      const std::size_t cell = std::size_t(t) * 12 + std::size_t(p);
+      ASSERT_GT(tally.brdf_stderr[cell], 0.0);
+      worst_z = std::max(worst_z, std::abs(tally.brdf[cell] - 0.5 / kPi) / tally.brdf_stderr[cell]);
+      sum_of_fractions += tally.brdf[cell] * tally.projected_solid_angle_sr(t);
+    }
+  EXPECT_LT(worst_z, 4.5);  // 108 bins, each within 4.5 σ
+  EXPECT_NEAR(tally.reflectance, 0.5, 5 * tally.reflectance_stderr + 1e-12);
+  EXPECT_NEAR(sum_of_fractions, tally.reflectance, 1e-9);
+  double projected_total = 0.0;
+  for (int t = 0; t < 9; ++t) projected_total += 12 * tally.projected_solid_angle_sr(t);
+  EXPECT_NEAR(projected_total, kPi, 1e-12);  // the bins tile the hemisphere's projected solid angle
+  backend.measure(request);
+  EXPECT_EQ(backend.reused_traces(), 1u);
+}
+
+// The tally is in the instrument's frame: turning the stage and the light by ψ turns the map by ψ.
+TEST(TracerBackend, HemisphereTallyIsInTheInstrumentFrame) {
+  InstrumentConfig config;
+  config.sample_spec = "vgroove:angle=20";
+  config.material = "none";
+  TracerBackend backend(config);
+  const HemisphereTally unrotated = backend.measure_hemisphere(request_at(30, 0, 0, 0), 6, 12);
+  const HemisphereTally rotated = backend.measure_hemisphere(request_at(30, 90, 0, 0, 90), 6, 12);  // 3 φ bins
+  for (int t = 0; t < 6; ++t)
+    for (int p = 0; p < 12; ++p)
+      EXPECT_NEAR(rotated.brdf[std::size_t(t) * 12 + std::size_t((p + 3) % 12)], unrotated.brdf[std::size_t(t) * 12 + std::size_t(p)],
+                  1e-9 + 1e-6 * unrotated.brdf[std::size_t(t) * 12 + std::size_t(p)]);
+}
+
+// The profile's beam reaches the tracer: divergence as is, the spot's mm as sample units.
+TEST(TracerBackend, BeamProfileReachesTheMeasurementSettings) {
+  InstrumentConfig config;
+  config.sample_spec = "lambertian:albedo=0.5";
+  config.material = "none";
+  config.beam_divergence_half_angle_deg = 0.75;
+  config.beam_spot_diameter_mm = 2.5;
+  TracerBackend backend(config);
+  backend.measure(request_at(30, 0, 40, 180));
+  EXPECT_EQ(backend.last_settings().beam.divergence_half_angle_deg, 0.75);
+  EXPECT_EQ(backend.last_settings().beam.spot_diameter, 2.5);
+  backend.measure_hemisphere(request_at(20, 0, 40, 180), 3, 3);
+  EXPECT_EQ(backend.last_settings().beam.divergence_half_angle_deg, 0.75);
+  EXPECT_EQ(backend.last_settings().beam.theta_i_deg, 20.0);
+}
