@@ -98,6 +98,27 @@ void append(EscapedRays& into, const EscapedRays& from) {
   into.weights.insert(into.weights.end(), from.weights.begin(), from.weights.end());
 }
 
+// The incident direction of ray `ray` of a replicate: the beam's cone, from Sobol pair 2 or the
+// ray's own divergence stream (never the tracer's stream, whose draws stay as they were).
+struct DivergentBeam {
+  glm::dvec3 axis;
+  double half_angle_rad;
+  bool sobol;
+  std::uint64_t seed;
+  std::uint32_t scramble;
+  glm::dvec3 operator()(std::uint64_t ray) const {
+    glm::dvec2 u;
+    if (sobol) {
+      u = numerics::sobol_owen_2d(static_cast<std::uint32_t>(ray), 2, scramble);
+    } else {
+      RayRandomStream stream(seed, ray, kBeamDivergenceStream);
+      u.x = stream.uniform();
+      u.y = stream.uniform();
+    }
+    return beam_direction_in_cone(axis, half_angle_rad, u);
+  }
+};
+
 void validate(const MeasurementSettings& settings) {
   if (settings.replicates < 2) throw std::invalid_argument("measurement needs at least 2 replicates");
   if (settings.rays < static_cast<std::uint64_t>(settings.replicates))
@@ -108,9 +129,27 @@ void validate(const MeasurementSettings& settings) {
   if (!(settings.beam.theta_i_deg >= 0.0 && settings.beam.theta_i_deg < 90.0))
     throw std::invalid_argument("light theta " + std::to_string(settings.beam.theta_i_deg) + " deg is outside [0, 90)");
   if (!std::isfinite(settings.beam.phi_i_deg)) throw std::invalid_argument("light phi must be finite");
+  if (!(settings.beam.divergence_half_angle_deg >= 0.0 && settings.beam.divergence_half_angle_deg <= 45.0))
+    throw std::invalid_argument("beam divergence half-angle " + std::to_string(settings.beam.divergence_half_angle_deg) +
+                                " deg is outside [0, 45]");
 }
 
 }  // namespace
+
+glm::dvec3 beam_direction_in_cone(const glm::dvec3& axis, double half_angle_rad, glm::dvec2 u) {
+  // 1 − cos δ = 2 sin²(δ/2), which keeps its digits for small cones.
+  const double s = std::sin(0.5 * half_angle_rad);
+  const double one_minus_cos = u.x * 2.0 * s * s;
+  const double cos_theta = 1.0 - one_minus_cos;
+  const double sin_theta = std::sqrt(std::max(0.0, one_minus_cos * (2.0 - one_minus_cos)));
+  const double phi = 2.0 * kPi * u.y;
+  // An orthonormal basis around the axis (Duff et al. 2017, "Building an orthonormal basis, revisited").
+  const double sign = std::copysign(1.0, axis.z);
+  const double a = -1.0 / (sign + axis.z), b = axis.x * axis.y * a;
+  const glm::dvec3 t1(1.0 + sign * axis.x * axis.x * a, sign * b, -sign * axis.x);
+  const glm::dvec3 t2(b, sign + axis.y * axis.y * a, -axis.y);
+  return sin_theta * (std::cos(phi) * t1 + std::sin(phi) * t2) + cos_theta * axis;
+}
 
 LightPositionTrace trace_light_position(const tracer::TracedSample& sample, const MeasurementSettings& settings) {
   validate(settings);
@@ -126,6 +165,12 @@ LightPositionTrace trace_light_position(const tracer::TracedSample& sample, cons
   trace.sampling = settings.sampling;
   trace.fill = footprint.fill;
   trace.energy = tracer::EnergyTally(wavelengths);
+  const bool sobol = settings.sampling == Sampling::Sobol;
+  trace.sobol_cavities = sobol && settings.sobol_cavities && static_cast<bool>(sample.target().frame_per_ray);
+  const double divergence_rad = radians_from_degrees(settings.beam.divergence_half_angle_deg);
+  // Does part of the cone lie at or below the horizon? Then its rays are counted (they miss).
+  const bool cone_below_horizon = settings.beam.theta_i_deg + settings.beam.divergence_half_angle_deg >= 90.0;
+  double below_horizon_rays = 0.0;
   for (int r = 0; r < settings.replicates; ++r) {
     tracer::TraceSettings trace_settings;
     trace_settings.incident_direction = incident;
@@ -137,7 +182,16 @@ LightPositionTrace trace_light_position(const tracer::TracedSample& sample, cons
     trace_settings.eta = settings.eta;
     trace_settings.tally_bounce_energy = false;
     const std::uint32_t scramble = static_cast<std::uint32_t>(trace_settings.seed);
-    const bool sobol = settings.sampling == Sampling::Sobol;
+    if (trace.sobol_cavities)
+      trace_settings.frame_point = [scramble](std::uint64_t ray, RayRandomStream&) {
+        return numerics::sobol_owen_2d(static_cast<std::uint32_t>(ray), 1, scramble);
+      };
+    if (divergence_rad > 0.0) {
+      const DivergentBeam beam{incident, divergence_rad, sobol, trace_settings.seed, scramble};
+      trace_settings.incident_direction_per_ray = [beam](std::uint64_t ray, RayRandomStream&) { return beam(ray); };
+      if (cone_below_horizon)
+        for (std::uint64_t ray = 0; ray < trace_settings.rays; ++ray) below_horizon_rays += beam(ray).z > 0.0 ? 0.0 : 1.0;
+    }
     trace_settings.entry_point = [sobol, scramble, footprint](std::uint64_t ray, RayRandomStream& random) {
       glm::dvec2 u;
       if (sobol) {
@@ -167,6 +221,7 @@ LightPositionTrace trace_light_position(const tracer::TracedSample& sample, cons
     trace.rays += traced.rays;
   }
   trace.intercepted_fraction = 1.0 - trace.energy.missed[0];
+  trace.below_horizon_fraction = below_horizon_rays / static_cast<double>(settings.rays);
   trace.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   return trace;
 }
@@ -257,6 +312,8 @@ MeasurementResult measure(const tracer::TracedSample& sample, const MeasurementS
   result.seconds = trace.seconds;
   result.fill = trace.fill;
   result.intercepted_fraction = trace.intercepted_fraction;
+  result.below_horizon_fraction = trace.below_horizon_fraction;
+  result.sobol_cavities = trace.sobol_cavities;
   result.energy = trace.energy;
   result.used = trace.used;
   result.sampling = trace.sampling;

@@ -12,7 +12,11 @@
 // sd/√R (i.i.d. per-ray formulas would overstate a QMC error). With plain Monte Carlo the per-ray
 // variance of the weighted rays is used (Σw² of every accepted ray, not a Poisson count).
 //
-// Beam: collimated along ωi (optionally with a divergence cone); on a periodic sample it is
+// Beam: collimated along ωi, or divergent: each ray's ωi drawn uniformly in solid angle over the
+// cone of half-angle δ around the nominal ωi (beam_direction_in_cone). Φ_inc is the whole beam:
+// near grazing the part of the cone below the horizon cannot reach the sample and is counted as
+// missed (below_horizon_fraction), as the power of a real beam that passes beside the sample edge
+// is lost to the detector but not to the source monitor. On a periodic sample the beam is
 // infinite (the tile repeats); on a finite mesh a spot of given diameter has a footprint that grows
 // as 1/cos θi along the plane of incidence: the sample is under-filled when the footprint fits in
 // it (all of Φ_inc reaches the sample) and over-filled otherwise (the beam power outside the
@@ -29,7 +33,9 @@
 namespace gonio::measurement {
 
 enum class Sampling {
-  Sobol,      // Owen-scrambled Sobol entry points (and cavity draws), replicate error bars
+  // Owen-scrambled Sobol points, replicate error bars. Dimension pairs: 0 the entry point, 1 the
+  // V-cavity draw (TraceSettings::frame_point), 2 the direction in a divergent beam's cone.
+  Sobol,
   Random,     // independent Philox draws, per-ray variance
 };
 Sampling sampling_from_name(const std::string& name);  // "sobol" | "random"
@@ -38,7 +44,7 @@ std::string sampling_name(Sampling sampling);
 struct Beam {
   double theta_i_deg = 0.0;
   double phi_i_deg = 0.0;
-  double divergence_half_angle_deg = 0.0;  // 0: perfectly collimated
+  double divergence_half_angle_deg = 0.0;  // δ, [0, 45]; 0: perfectly collimated
   double spot_diameter = 0.0;              // in sample units; 0: the beam covers the sample exactly
 };
 
@@ -54,8 +60,18 @@ struct MeasurementSettings {
   int threads = 0;
   int max_bounces = 1000;
   Sampling sampling = Sampling::Sobol;
+  // Under Sobol sampling, draw the V-cavity of each ray from Sobol pair 1 (true) or from the ray's
+  // own random stream (false: only the entry points are quasi-random; kept to show the gain).
+  bool sobol_cavities = true;
   int replicates = 16;
 };
+
+// The random stream (core/random.h) of a divergent beam's directions under Sampling::Random.
+constexpr std::uint32_t kBeamDivergenceStream = 1;
+
+// A direction uniform in solid angle over the cone of half-angle `half_angle_rad` around the unit
+// `axis`, from u ∈ [0,1)²: cos θ = 1 − u.x (1 − cos δ), φ = 2π u.y about the axis.
+glm::dvec3 beam_direction_in_cone(const glm::dvec3& axis, double half_angle_rad, glm::dvec2 u);
 
 struct Estimate {
   double value = 0.0;
@@ -81,9 +97,11 @@ struct MeasurementResult {
   double seconds = 0.0;
   std::string fill;                   // "infinite (periodic)", "under-filled", "over-filled"
   double intercepted_fraction = 1.0;  // of the beam power that reached the sample
+  double below_horizon_fraction = 0.0;  // of the beam power arriving from below the horizon (divergence)
   tracer::EnergyTally energy;         // escaped/absorbed/truncated/missed over all replicates
   tracer::TraceUsage used;
   Sampling sampling = Sampling::Sobol;
+  bool sobol_cavities = false;
   int replicates = 0;
 };
 
@@ -107,9 +125,11 @@ struct LightPositionTrace {
   double seconds = 0.0;
   std::string fill;
   double intercepted_fraction = 1.0;
+  double below_horizon_fraction = 0.0;
   tracer::EnergyTally energy;
   tracer::TraceUsage used;
   Sampling sampling = Sampling::Sobol;
+  bool sobol_cavities = false;  // the V-cavity draws came from Sobol pair 1
 };
 
 // Traces `sample` once per replicate for the light position of `settings` (its detectors are
