@@ -18,6 +18,7 @@
 #include <chrono>
 #include <cmath>
 #include <limits>
+#include <optional>
 #include <stdexcept>
 #include <string>
 
@@ -72,6 +73,10 @@ constexpr double kBackUpRelative = 1e-6;
 // After a wrap the origin is backed up further, out of the tile where there is no geometry: a ray
 // re-entering exactly through a border vertex needs it (1e-6 lets such rays slip, see the tests).
 constexpr double kWrapBackUpRelative = 1e-5;
+// A bounce point within this distance (× tile scale) of its triangle's border is tested against
+// the triangle's concave neighbours in double precision (SurfaceScene::nearest_concave_neighbour_hit):
+// the float ray's origin is only good to ~6e-8 × scale, and it is backed up by kBackUpRelative.
+constexpr double kNearBorderRelative = 4e-6;
 // A ray still wrapping around the tile after this many crossings travels (numerically) parallel
 // to the surface, e.g. along a groove, and would wrap forever: its energy is reported as truncated.
 // (A grazing 89.9° ray along 85° grooves needs ~3300 crossings to reach the valley.)
@@ -155,6 +160,7 @@ struct RunContext {
   std::size_t strata_x, strata_y;     // stratified origins: the first strata_x·strata_y rays
   double back_up;       // after a bounce
   double wrap_back_up;  // after re-entering the tile (outside the tile there is nothing to hit)
+  double near_border;   // bounce points closer than this to their triangle's border check its neighbours
 };
 
 enum class Exit { None, Top, Bottom, SideX, SideY };
@@ -222,6 +228,7 @@ void trace_block(const RunContext& run, const Facets& facets, std::uint64_t firs
     std::fill_n(weights.begin(), wavelengths, 1.0);
     int bounces = 0;
     std::uint32_t previous_triangle = UINT32_MAX;
+    double border_distance = 0.0;  // of the bounce point from the border of previous_triangle
     std::uint64_t wraps = 0;
     bool leaked = false;
 
@@ -270,24 +277,41 @@ void trace_block(const RunContext& run, const Facets& facets, std::uint64_t firs
       filter_state.nearest_back_face_t = std::numeric_limits<float>::infinity();
       rtcIntersect1(scene.get(), &filter_context.embree, &query);
       ++tally.embree_queries;
-      const bool hit = query.hit.geomID != RTC_INVALID_GEOMETRY_ID;
+      bool hit = query.hit.geomID != RTC_INVALID_GEOMETRY_ID;
+      std::uint32_t triangle = query.hit.primID;
+      double hit_u = query.hit.u, hit_v = query.hit.v;
+      double t_end = hit ? query.ray.tfar : back_up + t_exit;
+      // A bounce point this close to its triangle's border may be closer to a valley line than
+      // the float ray can resolve: the facet across the valley is intersected in double.
+      std::optional<glm::dvec3> neighbour_point;
+      if (previous_triangle != UINT32_MAX && border_distance < run.near_border) {
+        const SurfaceScene::NeighbourHit neighbour =
+            scene.nearest_concave_neighbour_hit(previous_triangle, point, direction);
+        // (With no Embree hit, t_end is where the ray leaves the box: 0 from a valley on its floor.)
+        if (neighbour.triangle != UINT32_MAX && (!hit || back_up + neighbour.t < t_end)) {
+          hit = true;
+          triangle = neighbour.triangle;
+          hit_u = neighbour.u, hit_v = neighbour.v;
+          t_end = back_up + neighbour.t;
+          neighbour_point = neighbour.point;
+        }
+      }
 
       // A ray that crossed a facet from behind before its hit (beyond the facet it just left)
       // was inside the material: count it (a leak must never happen).
-      const double t_end = hit ? query.ray.tfar : back_up + t_exit;
       if (filter_state.nearest_back_face_t > back_up + run.back_up &&
           filter_state.nearest_back_face_t < t_end - run.back_up) {
         leaked = true;
       }
 
       if (hit) {
-        const std::uint32_t triangle = query.hit.primID;
         if (bounces == settings.max_bounces) {
           fate = Fate::Truncated;
           break;
         }
         ++bounces;
-        point = scene.point_on_triangle(triangle, query.hit.u, query.hit.v);
+        point = neighbour_point ? *neighbour_point : scene.point_on_triangle(triangle, hit_u, hit_v);
+        border_distance = scene.distance_to_border(triangle, hit_u, hit_v);
         const glm::dvec3& normal = scene.normal(triangle);  // front side = the side the ray came from
         if (diffuse) {
           const double albedo = target.lambertian_albedo;
@@ -414,6 +438,7 @@ TraceResult run_blocks(const TraceTarget& target, const TraceSettings& settings,
   run.strata_y = settings.rays / run.strata_x;
   run.back_up = kBackUpRelative * target.scene->scale();
   run.wrap_back_up = kWrapBackUpRelative * target.scene->scale();
+  run.near_border = kNearBorderRelative * target.scene->scale();
 
   const std::size_t wavelengths = facets.wavelengths();
   const std::size_t blocks = (settings.rays + settings.block_size - 1) / settings.block_size;

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <stdexcept>
 #include <string>
 
@@ -14,6 +15,9 @@ namespace {
 constexpr double kPlaneTolerance = 1e-12;
 // A ray "started behind" a facet's plane when its bounce point is further behind it than this.
 constexpr double kLeakTolerance = 1e-9;
+// A plane hit counts as inside a neighbour triangle up to this barycentric margin (a hit right on
+// the shared valley line may round to either side).
+constexpr double kInsideTolerance = 1e-9;
 
 // The intersection filter (one function for every geometry of every SurfaceScene):
 //  - back-face candidates are rejected, and the nearest one whose plane the ray started behind is
@@ -130,6 +134,7 @@ SurfaceScene::SurfaceScene(const EmbreeDevice& device, const geometry::TriMesh& 
     normals_[triangle] *= orientation;
     plane_offsets_[triangle] = glm::dot(normals_[triangle], points[indices[3 * triangle]]);
   }
+  find_concave_neighbours();
   rtcSetGeometryBuildQuality(geometry, RTC_BUILD_QUALITY_HIGH);
   rtcSetGeometryUserData(geometry, this);
   rtcSetGeometryIntersectFilterFunction(geometry, filter_hits);
@@ -140,8 +145,8 @@ SurfaceScene::SurfaceScene(const EmbreeDevice& device, const geometry::TriMesh& 
   device.check("SurfaceScene: building the Embree scene");
 }
 
-glm::dvec3 SurfaceScene::point_on_triangle(std::uint32_t triangle, float u_float, float v_float) const {
-  double u = std::max(0.0, static_cast<double>(u_float)), v = std::max(0.0, static_cast<double>(v_float));
+glm::dvec3 SurfaceScene::point_on_triangle(std::uint32_t triangle, double u, double v) const {
+  u = std::max(0.0, u), v = std::max(0.0, v);
   if (u + v > 1.0) {
     const double sum = u + v;
     u /= sum;
@@ -150,6 +155,71 @@ glm::dvec3 SurfaceScene::point_on_triangle(std::uint32_t triangle, float u_float
   const auto& corner = triangles_[triangle];
   const glm::dvec3& p0 = points_[corner[0]];
   return p0 + u * (points_[corner[1]] - p0) + v * (points_[corner[2]] - p0);
+}
+
+void SurfaceScene::find_concave_neighbours() {
+  const std::size_t count = triangles_.size();
+  heights_.resize(count);
+  std::vector<std::vector<std::uint32_t>> at_vertex(points_.size());
+  for (std::uint32_t triangle = 0; triangle < count; ++triangle) {
+    const auto& c = triangles_[triangle];
+    const double twice_area = glm::length(glm::cross(points_[c[1]] - points_[c[0]], points_[c[2]] - points_[c[0]]));
+    for (int k = 0; k < 3; ++k) {
+      const double edge = glm::length(points_[c[(k + 2) % 3]] - points_[c[(k + 1) % 3]]);
+      heights_[triangle][k] = edge > 0.0 ? twice_area / edge : 0.0;
+      at_vertex[c[k]].push_back(triangle);
+    }
+  }
+  neighbour_begin_.assign(1, 0);
+  std::vector<std::uint32_t> candidates;
+  for (std::uint32_t triangle = 0; triangle < count; ++triangle) {
+    candidates.clear();
+    for (const std::uint32_t vertex : triangles_[triangle]) {
+      candidates.insert(candidates.end(), at_vertex[vertex].begin(), at_vertex[vertex].end());
+    }
+    std::sort(candidates.begin(), candidates.end());
+    candidates.erase(std::unique(candidates.begin(), candidates.end()), candidates.end());
+    for (const std::uint32_t other : candidates) {
+      if (other == triangle || normals_[other] == glm::dvec3(0.0)) continue;
+      if (glm::length(normals_[other] - normals_[triangle]) < 1e-12) continue;  // coplanar: never hit after a bounce
+      // Concave: some corner of `triangle` lies in front of the other's plane.
+      bool concave = false;
+      for (const std::uint32_t vertex : triangles_[triangle]) {
+        concave = concave || signed_distance(other, points_[vertex]) > kPlaneTolerance * scale_;
+      }
+      if (concave) concave_neighbours_.push_back(other);
+    }
+    neighbour_begin_.push_back(static_cast<std::uint32_t>(concave_neighbours_.size()));
+  }
+}
+
+SurfaceScene::NeighbourHit SurfaceScene::nearest_concave_neighbour_hit(std::uint32_t triangle, const glm::dvec3& p,
+                                                                       const glm::dvec3& d) const {
+  NeighbourHit nearest;
+  nearest.t = std::numeric_limits<double>::infinity();
+  for (std::uint32_t i = neighbour_begin_[triangle]; i < neighbour_begin_[triangle + 1]; ++i) {
+    const std::uint32_t other = concave_neighbours_[i];
+    const double approach = -glm::dot(d, normals_[other]);
+    if (!(approach > 0.0)) continue;  // back face or parallel
+    const double distance = signed_distance(other, p);
+    if (distance < -kPlaneTolerance * scale_) continue;  // p behind it: a convex side
+    const double t = std::max(distance, 0.0) / approach;
+    if (!(t < nearest.t)) continue;
+    // Barycentric coordinates of the plane hit q (Embree's convention), in the plane's normal.
+    const auto& c = triangles_[other];
+    const glm::dvec3 e1 = points_[c[1]] - points_[c[0]], e2 = points_[c[2]] - points_[c[0]];
+    const glm::dvec3 w = p + t * d - points_[c[0]];
+    const glm::dvec3& n = normals_[other];
+    const double twice_area = glm::dot(glm::cross(e1, e2), n);
+    const double u = glm::dot(glm::cross(w, e2), n) / twice_area;
+    const double v = glm::dot(glm::cross(e1, w), n) / twice_area;
+    if (u < -kInsideTolerance || v < -kInsideTolerance || u + v > 1.0 + kInsideTolerance) continue;
+    nearest.triangle = other;
+    nearest.t = t;
+    nearest.point = point_on_triangle(other, u, v);
+    nearest.u = u, nearest.v = v;
+  }
+  return nearest;
 }
 
 SurfaceScene::~SurfaceScene() {

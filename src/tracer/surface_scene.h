@@ -16,6 +16,7 @@
 
 #include <glm/glm.hpp>
 
+#include <algorithm>
 #include <array>
 #include <cstdint>
 #include <vector>
@@ -74,11 +75,33 @@ class SurfaceScene {
   double signed_distance(std::uint32_t triangle, const glm::dvec3& p) const {
     return glm::dot(normals_[triangle], p) - plane_offsets_[triangle];
   }
-  // The point of `triangle` at Embree's barycentric coordinates (u, v), clamped into the
-  // triangle and evaluated in double: exactly on the facet, whatever the float hit's rounding.
-  glm::dvec3 point_on_triangle(std::uint32_t triangle, float u, float v) const;
+  // The point of `triangle` at barycentric coordinates (u, v) (Embree's: p0 + u (p1 − p0) +
+  // v (p2 − p0)), clamped into the triangle and evaluated in double: exactly on the facet,
+  // whatever the float hit's rounding.
+  glm::dvec3 point_on_triangle(std::uint32_t triangle, double u, double v) const;
+  // Distance (in the plane) from the point at barycentric (u, v) to the nearest edge of `triangle`.
+  double distance_to_border(std::uint32_t triangle, double u, double v) const {
+    const auto& h = heights_[triangle];
+    return std::min({(1.0 - u - v) * h[0], u * h[1], v * h[2]});
+  }
+
+  // The nearest hit, in double precision, of the ray p + t·d (t ≥ 0) on a concave neighbour of
+  // `triangle` (a triangle sharing a vertex with it, not coplanar, that p on `triangle` faces, as
+  // across a valley line). The tracer asks this when a bounce point lies so close to the border
+  // of its triangle that the float ray Embree traces cannot tell on which side of the valley line
+  // it passes: on a tile 32768 wide a float origin is good to ~1e-3, while the bounce point may be
+  // 1e-5 from the valley, and the float ray would slip under the valley line.
+  struct NeighbourHit {
+    std::uint32_t triangle = UINT32_MAX;  // UINT32_MAX: none
+    double t = 0.0;
+    glm::dvec3 point{0.0};
+    double u = 0.0, v = 0.0;  // barycentric coordinates of point
+  };
+  NeighbourHit nearest_concave_neighbour_hit(std::uint32_t triangle, const glm::dvec3& p, const glm::dvec3& d) const;
 
  private:
+  void find_concave_neighbours();
+
   RTCScene scene_ = nullptr;
   bool periodic_ = false;
   glm::dvec3 offset_{0.0}, lower_{0.0}, upper_{0.0};
@@ -87,6 +110,9 @@ class SurfaceScene {
   std::vector<std::array<std::uint32_t, 3>> triangles_;
   std::vector<glm::dvec3> normals_;
   std::vector<double> plane_offsets_;
+  std::vector<std::array<double, 3>> heights_;  // distance of corner k from the opposite edge
+  // Concave neighbours of triangle i: concave_neighbours_[neighbour_begin_[i] .. neighbour_begin_[i+1]).
+  std::vector<std::uint32_t> neighbour_begin_, concave_neighbours_;
 };
 
 }  // namespace gonio::tracer
