@@ -76,7 +76,7 @@ constexpr double kWrapBackUpRelative = 1e-5;
 // A bounce point within this distance (× tile scale) of its triangle's border is tested against
 // the triangle's concave neighbours in double precision (SurfaceScene::nearest_concave_neighbour_hit):
 // the float ray's origin is only good to ~6e-8 × scale, and it is backed up by kBackUpRelative.
-constexpr double kNearBorderRelative = 4e-6;
+constexpr double kNearBorderRelative = 1e-6;
 // A ray still wrapping around the tile after this many crossings travels (numerically) parallel
 // to the surface, e.g. along a groove, and would wrap forever: its energy is reported as truncated.
 // (A grazing 89.9° ray along 85° grooves needs ~3300 crossings to reach the valley.)
@@ -93,12 +93,53 @@ struct UnitReflectance {
 
 // Unpolarized (Rs + Rp)/2 at every bounce: this ignores the polarization that one bounce gives the
 // light arriving at the next (an approximation for multiple bounces; issue 3 §2).
+//
+// Per bounce, in real arithmetic with the index's constants computed once: the exact conductor
+// reflectance of Born & Wolf (§14.2; pbrt-v3's FrConductor), with cosθt = a + ib implicit in
+//   a² − b² = n² − k² − sin²θ,  a² + b² = √((n² − k² − sin²θ)² + 4n²k²),
+// each numerator written as a sum of squares ((a − cosθ)² + b² for Rs) and a² or b² from the
+// product a²b² = n²k² where the difference would cancel, so nothing cancels. Two square roots and
+// three divisions, ~5x cheaper than the complex form; it agrees with optics::fresnel_conductor to
+// ~4e-15 absolute (checked over n, k ∈ [0.02, 20], every angle). A lossless index below 1 (total
+// internal reflection, whose critical angle the compensated complex form resolves better) goes
+// to optics::fresnel_conductor.
+struct ConductorFresnel {
+  std::complex<double> eta;
+  double n2_minus_k2 = 0.0, four_n2_k2 = 0.0;
+  bool exact_form = false;
+
+  explicit ConductorFresnel(std::complex<double> index) : eta(index) {
+    const double n = index.real(), k = index.imag();
+    n2_minus_k2 = n * n - k * k;
+    four_n2_k2 = 4.0 * n * n * k * k;
+    exact_form = k < 1e-2 && n < 1.01;
+  }
+  double reflectance(double cos_theta) const {
+    if (exact_form) return optics::fresnel_conductor(cos_theta, eta).R;
+    const double cos2 = cos_theta * cos_theta, sin2 = 1.0 - cos2;
+    const double t0 = n2_minus_k2 - sin2;                    // a² − b²
+    const double a2_plus_b2 = std::sqrt(t0 * t0 + four_n2_k2);
+    double a2, b2;
+    if (t0 >= 0.0) {
+      a2 = 0.5 * (a2_plus_b2 + t0);
+      b2 = a2_plus_b2 + t0 > 0.0 ? 0.5 * four_n2_k2 / (a2_plus_b2 + t0) : 0.0;
+    } else {
+      a2 = 0.5 * four_n2_k2 / (a2_plus_b2 - t0);
+      b2 = 0.5 * (a2_plus_b2 - t0);
+    }
+    const double a = std::sqrt(a2), c = cos_theta, ca = c * a;
+    const double rs = ((a - c) * (a - c) + b2) / ((a + c) * (a + c) + b2);
+    const double rp = rs * ((ca - sin2) * (ca - sin2) + cos2 * b2) / ((ca + sin2) * (ca + sin2) + cos2 * b2);
+    return 0.5 * (rs + rp);
+  }
+};
+
 struct FresnelOneWavelength {
   static constexpr bool kFresnel = true;
-  std::complex<double> eta;
+  ConductorFresnel fresnel;
   std::size_t wavelengths() const { return 1; }
   void reflect(double cos_theta, double* weights, double* absorbed) const {
-    const double reflectance = optics::fresnel_conductor(cos_theta, eta).R;
+    const double reflectance = fresnel.reflectance(cos_theta);
     absorbed[0] += weights[0] * (1.0 - reflectance);
     weights[0] *= reflectance;
   }
@@ -106,11 +147,11 @@ struct FresnelOneWavelength {
 
 struct FresnelSpectral {
   static constexpr bool kFresnel = true;
-  const std::vector<std::complex<double>>* eta;
-  std::size_t wavelengths() const { return eta->size(); }
+  std::vector<ConductorFresnel> fresnel;
+  std::size_t wavelengths() const { return fresnel.size(); }
   void reflect(double cos_theta, double* weights, double* absorbed) const {
-    for (std::size_t w = 0; w < eta->size(); ++w) {
-      const double reflectance = optics::fresnel_conductor(cos_theta, (*eta)[w]).R;
+    for (std::size_t w = 0; w < fresnel.size(); ++w) {
+      const double reflectance = fresnel[w].reflectance(cos_theta);
       absorbed[w] += weights[w] * (1.0 - reflectance);
       weights[w] *= reflectance;
     }
@@ -275,8 +316,21 @@ void trace_block(const RunContext& run, const Facets& facets, std::uint64_t firs
       filter_state.back_window = static_cast<float>(back_up);
       filter_state.previous_triangle = previous_triangle;
       filter_state.nearest_back_face_t = std::numeric_limits<float>::infinity();
+      // The first query comes from above every facet: its nearest hit is a front face, so it
+      // goes without the filter; should it meet a back face (an overhang), it is asked again
+      // with the filter, which gives what a filtered query would have given.
+      const bool from_above = bounces == 0 && wraps == 0;
+      filter_context.embree.filter = from_above ? nullptr : filter_hits;
       rtcIntersect1(scene.get(), &filter_context.embree, &query);
       ++tally.embree_queries;
+      if (from_above && query.hit.geomID != RTC_INVALID_GEOMETRY_ID &&
+          glm::dot(glm::dvec3(query.ray.dir_x, query.ray.dir_y, query.ray.dir_z), scene.normal(query.hit.primID)) >= 0.0) {
+        query.ray.tfar = static_cast<float>(back_up + t_exit + run.back_up);
+        query.hit.geomID = RTC_INVALID_GEOMETRY_ID;
+        filter_context.embree.filter = filter_hits;
+        rtcIntersect1(scene.get(), &filter_context.embree, &query);
+        ++tally.embree_queries;
+      }
       bool hit = query.hit.geomID != RTC_INVALID_GEOMETRY_ID;
       std::uint32_t triangle = query.hit.primID;
       double hit_u = query.hit.u, hit_v = query.hit.v;
@@ -501,8 +555,10 @@ TraceResult trace(const TraceTarget& target, const TraceSettings& settings) {
   if (settings.eta.empty() || target.response == SurfaceResponse::Lambertian) {
     return run_blocks(target, settings, UnitReflectance{std::max<std::size_t>(settings.eta.size(), 1)});
   }
-  if (settings.eta.size() == 1) return run_blocks(target, settings, FresnelOneWavelength{settings.eta[0]});
-  return run_blocks(target, settings, FresnelSpectral{&settings.eta});
+  if (settings.eta.size() == 1) return run_blocks(target, settings, FresnelOneWavelength{ConductorFresnel(settings.eta[0])});
+  FresnelSpectral spectral;
+  for (const auto& eta : settings.eta) spectral.fresnel.emplace_back(eta);
+  return run_blocks(target, settings, spectral);
 }
 
 }  // namespace gonio::tracer

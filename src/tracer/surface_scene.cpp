@@ -19,6 +19,10 @@ constexpr double kLeakTolerance = 1e-9;
 // the shared valley line may round to either side).
 constexpr double kInsideTolerance = 1e-9;
 
+glm::dvec3 to_glm(const OpenMesh::Vec3d& p) { return {p[0], p[1], p[2]}; }
+
+}  // namespace
+
 // The intersection filter (one function for every geometry of every SurfaceScene):
 //  - back-face candidates are rejected, and the nearest one whose plane the ray started behind is
 //    remembered (a ray that crosses a surface from behind before its hit has leaked; the tracer
@@ -56,10 +60,6 @@ void filter_hits(const RTCFilterFunctionNArguments* args) {
   }
 }
 
-glm::dvec3 to_glm(const OpenMesh::Vec3d& p) { return {p[0], p[1], p[2]}; }
-
-}  // namespace
-
 SurfaceScene::SurfaceScene(const EmbreeDevice& device, const geometry::TriMesh& mesh, const TileBounds& bounds)
     : periodic_(bounds.periodic) {
   if (mesh.n_faces() == 0) throw std::invalid_argument("SurfaceScene: the mesh has no triangles");
@@ -90,7 +90,9 @@ SurfaceScene::SurfaceScene(const EmbreeDevice& device, const geometry::TriMesh& 
   start_height_ = upper_.z + 1e-3 * scale_;
 
   scene_ = rtcNewScene(device.get());
-  rtcSetSceneFlags(scene_, RTC_SCENE_FLAG_ROBUST);  // watertight: no ray slips through edges
+  // Robust: watertight, no ray slips through edges. The filter is passed per query in the
+  // intersect context (filter_hits), so a ray from above the tile can go without it.
+  rtcSetSceneFlags(scene_, RTC_SCENE_FLAG_ROBUST | RTC_SCENE_FLAG_CONTEXT_FILTER_FUNCTION);
   rtcSetSceneBuildQuality(scene_, RTC_BUILD_QUALITY_HIGH);
   RTCGeometry geometry = rtcNewGeometry(device.get(), RTC_GEOMETRY_TYPE_TRIANGLE);
   auto* vertices = static_cast<float*>(rtcSetNewGeometryBuffer(geometry, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT3,
@@ -134,10 +136,9 @@ SurfaceScene::SurfaceScene(const EmbreeDevice& device, const geometry::TriMesh& 
     normals_[triangle] *= orientation;
     plane_offsets_[triangle] = glm::dot(normals_[triangle], points[indices[3 * triangle]]);
   }
-  find_concave_neighbours();
+  prepare_tracing_records();
   rtcSetGeometryBuildQuality(geometry, RTC_BUILD_QUALITY_HIGH);
   rtcSetGeometryUserData(geometry, this);
-  rtcSetGeometryIntersectFilterFunction(geometry, filter_hits);
   rtcCommitGeometry(geometry);
   rtcAttachGeometry(scene_, geometry);
   rtcReleaseGeometry(geometry);
@@ -152,21 +153,26 @@ glm::dvec3 SurfaceScene::point_on_triangle(std::uint32_t triangle, double u, dou
     u /= sum;
     v /= sum;
   }
-  const auto& corner = triangles_[triangle];
-  const glm::dvec3& p0 = points_[corner[0]];
-  return p0 + u * (points_[corner[1]] - p0) + v * (points_[corner[2]] - p0);
+  const TriangleRecord& record = records_[triangle];
+  return record.p0 + u * record.e1 + v * record.e2;
 }
 
-void SurfaceScene::find_concave_neighbours() {
+void SurfaceScene::prepare_tracing_records() {
   const std::size_t count = triangles_.size();
-  heights_.resize(count);
+  records_.resize(count);
   std::vector<std::vector<std::uint32_t>> at_vertex(points_.size());
   for (std::uint32_t triangle = 0; triangle < count; ++triangle) {
     const auto& c = triangles_[triangle];
-    const double twice_area = glm::length(glm::cross(points_[c[1]] - points_[c[0]], points_[c[2]] - points_[c[0]]));
+    TriangleRecord& record = records_[triangle];
+    record.normal = normals_[triangle];
+    record.plane_offset = plane_offsets_[triangle];
+    record.p0 = points_[c[0]];
+    record.e1 = points_[c[1]] - points_[c[0]];
+    record.e2 = points_[c[2]] - points_[c[0]];
+    const double twice_area = glm::length(glm::cross(record.e1, record.e2));
     for (int k = 0; k < 3; ++k) {
       const double edge = glm::length(points_[c[(k + 2) % 3]] - points_[c[(k + 1) % 3]]);
-      heights_[triangle][k] = edge > 0.0 ? twice_area / edge : 0.0;
+      record.heights[k] = edge > 0.0 ? twice_area / edge : 0.0;
       at_vertex[c[k]].push_back(triangle);
     }
   }
@@ -199,17 +205,16 @@ SurfaceScene::NeighbourHit SurfaceScene::nearest_concave_neighbour_hit(std::uint
   nearest.t = std::numeric_limits<double>::infinity();
   for (std::uint32_t i = neighbour_begin_[triangle]; i < neighbour_begin_[triangle + 1]; ++i) {
     const std::uint32_t other = concave_neighbours_[i];
-    const double approach = -glm::dot(d, normals_[other]);
+    const TriangleRecord& record = records_[other];
+    const double approach = -glm::dot(d, record.normal);
     if (!(approach > 0.0)) continue;  // back face or parallel
     const double distance = signed_distance(other, p);
     if (distance < -kPlaneTolerance * scale_) continue;  // p behind it: a convex side
     const double t = std::max(distance, 0.0) / approach;
     if (!(t < nearest.t)) continue;
     // Barycentric coordinates of the plane hit q (Embree's convention), in the plane's normal.
-    const auto& c = triangles_[other];
-    const glm::dvec3 e1 = points_[c[1]] - points_[c[0]], e2 = points_[c[2]] - points_[c[0]];
-    const glm::dvec3 w = p + t * d - points_[c[0]];
-    const glm::dvec3& n = normals_[other];
+    const glm::dvec3 &e1 = record.e1, &e2 = record.e2, &n = record.normal;
+    const glm::dvec3 w = p + t * d - record.p0;
     const double twice_area = glm::dot(glm::cross(e1, e2), n);
     const double u = glm::dot(glm::cross(w, e2), n) / twice_area;
     const double v = glm::dot(glm::cross(e1, w), n) / twice_area;

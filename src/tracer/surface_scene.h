@@ -45,6 +45,12 @@ struct FilterContext {
   RayFilterState* rays = nullptr;
 };
 
+// The intersection filter of every SurfaceScene, set per query as FilterContext::embree.filter
+// (the scenes are built with RTC_SCENE_FLAG_CONTEXT_FILTER_FUNCTION): rejects back faces (noting
+// in RayFilterState::nearest_back_face_t those a ray crossed from behind) and, behind the bounce
+// point, every facet but a concave neighbour.
+void filter_hits(const RTCFilterFunctionNArguments* args);
+
 class SurfaceScene {
  public:
   // Throws std::invalid_argument for an empty mesh, non-finite coordinates, or a periodic tile
@@ -70,10 +76,11 @@ class SurfaceScene {
   // Length scale of the tile (largest box edge); epsilons are relative to it.
   double scale() const { return scale_; }
 
-  const glm::dvec3& normal(std::uint32_t triangle) const { return normals_[triangle]; }
+  const glm::dvec3& normal(std::uint32_t triangle) const { return records_[triangle].normal; }
   // Signed distance of p from the plane of `triangle` (positive on the front side).
   double signed_distance(std::uint32_t triangle, const glm::dvec3& p) const {
-    return glm::dot(normals_[triangle], p) - plane_offsets_[triangle];
+    const TriangleRecord& record = records_[triangle];
+    return glm::dot(record.normal, p) - record.plane_offset;
   }
   // The point of `triangle` at barycentric coordinates (u, v) (Embree's: p0 + u (p1 − p0) +
   // v (p2 − p0)), clamped into the triangle and evaluated in double: exactly on the facet,
@@ -81,8 +88,8 @@ class SurfaceScene {
   glm::dvec3 point_on_triangle(std::uint32_t triangle, double u, double v) const;
   // Distance (in the plane) from the point at barycentric (u, v) to the nearest edge of `triangle`.
   double distance_to_border(std::uint32_t triangle, double u, double v) const {
-    const auto& h = heights_[triangle];
-    return std::min({(1.0 - u - v) * h[0], u * h[1], v * h[2]});
+    const TriangleRecord& record = records_[triangle];
+    return std::min({(1.0 - u - v) * record.heights[0], u * record.heights[1], v * record.heights[2]});
   }
 
   // The nearest hit, in double precision, of the ray p + t·d (t ≥ 0) on a concave neighbour of
@@ -100,7 +107,7 @@ class SurfaceScene {
   NeighbourHit nearest_concave_neighbour_hit(std::uint32_t triangle, const glm::dvec3& p, const glm::dvec3& d) const;
 
  private:
-  void find_concave_neighbours();
+  void prepare_tracing_records();
 
   RTCScene scene_ = nullptr;
   bool periodic_ = false;
@@ -110,7 +117,16 @@ class SurfaceScene {
   std::vector<std::array<std::uint32_t, 3>> triangles_;
   std::vector<glm::dvec3> normals_;
   std::vector<double> plane_offsets_;
-  std::vector<std::array<double, 3>> heights_;  // distance of corner k from the opposite edge
+  // What the tracer reads about a triangle at every hit, in one 128-byte record (two cache lines,
+  // the first holding what the intersection filter needs): a 131k-triangle mesh does not fit in
+  // cache, and separate arrays cost a miss each.
+  struct alignas(64) TriangleRecord {
+    glm::dvec3 normal{0.0};
+    double plane_offset = 0.0;
+    glm::dvec3 p0{0.0}, e1{0.0}, e2{0.0};  // corner 0 and the edges to corners 1 and 2
+    std::array<double, 3> heights{};       // distance of corner k from the opposite edge
+  };
+  std::vector<TriangleRecord> records_;
   // Concave neighbours of triangle i: concave_neighbours_[neighbour_begin_[i] .. neighbour_begin_[i+1]).
   std::vector<std::uint32_t> neighbour_begin_, concave_neighbours_;
 };
