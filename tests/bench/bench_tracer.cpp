@@ -1,7 +1,7 @@
 // bench_tracer: the full tracer (bounces, Fresnel, energy and bounce tallies, leak checks)
 // against a bare Embree loop that only intersects and reflects, on the same scene, incident
 // direction, rays and thread count (issue 3 §4). Prints paths/s of both, their ratio, and the
-// 2-vs-1-thread scaling.
+// 2-vs-1-thread scaling, wall clock and CPU time, and the leaks the full tracer saw.
 //
 // The bare loop is deliberately minimal: a plain robust Embree scene without the tracer's
 // intersection filter, self-intersection avoided by tnear = 1e-4·scale (which is *not* leak-proof
@@ -9,6 +9,7 @@
 // the same stratified origins and the same per-ray V-cavity draw.
 //
 // Usage: bench_tracer [paths_per_run (default 2000000)] [repeats (default 3, best is kept)]
+//                     [scene name substring, or "all"] [Embree device config, e.g. "isa=avx2"]
 #include "core/conventions.h"
 #include "geometry/microsurface.h"
 #include "materials/material.h"
@@ -31,6 +32,7 @@
 #include <cstdlib>
 #include <limits>
 #include <string>
+#include <thread>
 #include <vector>
 
 using namespace gonio;
@@ -75,9 +77,34 @@ class BareScene {
 struct Throughput {
   double paths_per_second = 0.0;  // wall clock
   double cpu_seconds = 0.0;       // process CPU time (robust when other jobs share the cores)
+  double thread_cpu_seconds = 0.0;  // CPU time of the calling thread (all of it with 1 thread)
+  std::uint64_t leaked_rays = 0;
   double rays_per_path = 0.0;
   double escaped = 0.0;
 };
+
+// CPU time of the calling thread: with one thread the arena runs the work here, so this is the
+// time the work took on a core, whatever else the machine is running.
+double thread_cpu_seconds() {
+  timespec now;
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &now);
+  return double(now.tv_sec) + 1e-9 * double(now.tv_nsec);
+}
+
+Throughput finish(std::uint64_t paths, std::chrono::steady_clock::time_point start, std::clock_t cpu_start,
+                  double thread_cpu_start, const std::vector<std::uint64_t>& escaped,
+                  const std::vector<std::uint64_t>& queries) {
+  const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  Throughput result;
+  result.cpu_seconds = double(std::clock() - cpu_start) / CLOCKS_PER_SEC;
+  result.thread_cpu_seconds = thread_cpu_seconds() - thread_cpu_start;
+  std::uint64_t total_escaped = 0, total_queries = 0;
+  for (std::size_t b = 0; b < escaped.size(); ++b) total_escaped += escaped[b], total_queries += queries[b];
+  result.paths_per_second = double(paths) / seconds;
+  result.rays_per_path = double(total_queries) / double(paths);
+  result.escaped = double(total_escaped) / double(paths);
+  return result;
+}
 
 // The bare loop: intersect, reflect, wrap; nothing else.
 Throughput run_bare(const BareScene& bare, const TraceTarget& target, const glm::dvec3& wi, std::uint64_t paths,
@@ -91,6 +118,7 @@ Throughput run_bare(const BareScene& bare, const TraceTarget& target, const glm:
   const std::size_t block_size = 4096, blocks = (paths + block_size - 1) / block_size;
   std::vector<std::uint64_t> escaped(blocks), queries(blocks);
   const std::clock_t cpu_start = std::clock();
+  const double thread_cpu_start = thread_cpu_seconds();
   const auto start = std::chrono::steady_clock::now();
   tbb::task_arena arena(threads);
   arena.execute([&] {
@@ -165,37 +193,188 @@ Throughput run_bare(const BareScene& bare, const TraceTarget& target, const glm:
       }
     });
   });
-  const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-  Throughput result;
-  result.cpu_seconds = double(std::clock() - cpu_start) / CLOCKS_PER_SEC;
-  std::uint64_t total_escaped = 0, total_queries = 0;
-  for (std::size_t b = 0; b < blocks; ++b) total_escaped += escaped[b], total_queries += queries[b];
-  result.paths_per_second = double(paths) / seconds;
-  result.rays_per_path = double(total_queries) / double(paths);
-  result.escaped = double(total_escaped) / double(paths);
-  return result;
+  return finish(paths, start, cpu_start, thread_cpu_start, escaped, queries);
+}
+
+// The same bare loop as a wavefront: per block, the live paths' rays are intersected together
+// through rtcIntersect1M (the primary rays in spatial order as one coherent stream, the bounce
+// rays as incoherent streams), then reflected or wrapped, and the finished paths dropped.
+Throughput run_bare_stream(const BareScene& bare, const TraceTarget& target, const glm::dvec3& wi, std::uint64_t paths,
+                           int threads, std::size_t batch) {
+  const SurfaceScene& scene = *target.scene;
+  const glm::dvec3 lower = scene.lower(), upper = scene.upper();
+  const double epsilon = 1e-4 * scene.scale();
+  const std::size_t strata_x = std::max<std::size_t>(1, static_cast<std::size_t>(std::sqrt(double(paths))));
+  const std::size_t strata_y = paths / strata_x;
+  const std::size_t blocks = (paths + batch - 1) / batch;
+  std::vector<std::uint64_t> escaped(blocks), queries(blocks);
+  struct Path {
+    glm::dvec3 p, d;
+    RayFrame frame;
+    int bounces;
+  };
+  const std::clock_t cpu_start = std::clock();
+  const double thread_cpu_start = thread_cpu_seconds();
+  const auto start = std::chrono::steady_clock::now();
+  tbb::task_arena arena(threads);
+  arena.execute([&] {
+    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, blocks, 1), [&](const tbb::blocked_range<std::size_t>& range) {
+#if defined(__SSE__)
+      _MM_SET_FLUSH_ZERO_MODE(_MM_FLUSH_ZERO_ON);
+      _MM_SET_DENORMALS_ZERO_MODE(_MM_DENORMALS_ZERO_ON);
+#endif
+      std::vector<Path> live(batch);
+      std::vector<RTCRayHit> rays(batch);
+      std::vector<double> t_exits(batch);
+      std::vector<int> exit_axes(batch);
+      for (std::size_t block = range.begin(); block < range.end(); ++block) {
+        std::uint64_t block_escaped = 0, block_queries = 0;
+        const std::uint64_t first = block * batch, end = std::min<std::uint64_t>(paths, first + batch);
+        std::size_t count = 0;
+        for (std::uint64_t ray = first; ray < end; ++ray) {
+          RayRandomStream random(1, ray);
+          Path& path = live[count++];
+          path.frame = target.frame_per_ray ? target.frame_per_ray({random.uniform(), random.uniform()}) : target.frame;
+          path.d = glm::normalize(path.frame.scene_from_sample * -wi);
+          double u0 = random.uniform(), u1 = random.uniform();
+          if (ray < strata_x * strata_y) {
+            u0 = (double(ray % strata_x) + u0) / double(strata_x);
+            u1 = (double(ray / strata_x) + u1) / double(strata_y);
+          }
+          path.p = {lower.x + u0 * (upper.x - lower.x), lower.y + u1 * (upper.y - lower.y), scene.start_height()};
+          path.bounces = 0;
+        }
+        bool coherent = true;
+        while (count > 0) {
+          std::size_t kept = 0;
+          for (std::size_t i = 0; i < count; ++i) {  // escaped paths leave before being traced
+            const Path& path = live[i];
+            if (path.d.z >= 0.0 && path.p.z >= upper.z) {
+              ++block_escaped;
+              continue;
+            }
+            live[kept++] = path;
+          }
+          count = kept;
+          for (std::size_t i = 0; i < count; ++i) {
+            const Path& path = live[i];
+            double t_exit = std::numeric_limits<double>::infinity();
+            int exit_axis = -1;
+            for (int axis = 0; axis < 3; ++axis) {
+              if (path.d[axis] == 0.0) continue;
+              const double t = ((path.d[axis] > 0.0 ? upper[axis] : lower[axis]) - path.p[axis]) / path.d[axis];
+              if (t < t_exit) t_exit = t, exit_axis = axis;
+            }
+            t_exits[i] = std::max(t_exit, 0.0), exit_axes[i] = exit_axis;
+            RTCRayHit& query = rays[i];
+            query.ray.org_x = float(path.p.x), query.ray.org_y = float(path.p.y), query.ray.org_z = float(path.p.z);
+            query.ray.dir_x = float(path.d.x), query.ray.dir_y = float(path.d.y), query.ray.dir_z = float(path.d.z);
+            query.ray.tnear = path.bounces > 0 ? float(epsilon) : 0.0f;
+            query.ray.tfar = float(t_exits[i] + epsilon);
+            query.ray.time = 0.0f, query.ray.mask = 0xFFFFFFFFu, query.ray.id = unsigned(i), query.ray.flags = 0;
+            query.hit.geomID = RTC_INVALID_GEOMETRY_ID;
+          }
+          RTCIntersectContext context;
+          rtcInitIntersectContext(&context);
+          context.flags = coherent ? RTC_INTERSECT_CONTEXT_FLAG_COHERENT : RTC_INTERSECT_CONTEXT_FLAG_INCOHERENT;
+          rtcIntersect1M(bare.get(), &context, rays.data(), unsigned(count), sizeof(RTCRayHit));
+          block_queries += count;
+          coherent = false;
+          kept = 0;
+          for (std::size_t i = 0; i < count; ++i) {
+            Path path = live[i];
+            const RTCRayHit& query = rays[i];
+            if (query.hit.geomID != RTC_INVALID_GEOMETRY_ID) {
+              path.p += double(query.ray.tfar) * path.d;
+              glm::dvec3 n = glm::normalize(glm::dvec3(query.hit.Ng_x, query.hit.Ng_y, query.hit.Ng_z));
+              if (glm::dot(n, path.d) > 0.0) n = -n;
+              if (path.frame.orthonormal) {
+                path.d = glm::normalize(reflect_about(-path.d, n));
+              } else {
+                const glm::dvec3 ds = glm::normalize(path.frame.sample_from_scene * path.d);
+                const glm::dvec3 ns = glm::normalize(path.frame.sample_normal_from_scene * n);
+                path.d = glm::normalize(path.frame.scene_from_sample * reflect_about(-ds, ns));
+              }
+              if (++path.bounces < 1000) live[kept++] = path;
+              continue;
+            }
+            const int axis = exit_axes[i];
+            if (axis == 2) {
+              if (path.d.z > 0.0) ++block_escaped;
+              continue;  // escaped, or fell through (the bare loop is not leak-proof)
+            }
+            path.p += t_exits[i] * path.d;
+            path.p[axis] = path.d[axis] > 0.0 ? lower[axis] : upper[axis];
+            live[kept++] = path;
+          }
+          count = kept;
+        }
+        escaped[block] = block_escaped;
+        queries[block] = block_queries;
+      }
+    });
+  });
+  return finish(paths, start, cpu_start, thread_cpu_start, escaped, queries);
 }
 
 Throughput run_full(const TracedSample& sample, const TraceSettings& settings) {
   const std::clock_t cpu_start = std::clock();
+  const double thread_cpu_start = thread_cpu_seconds();
   const TraceResult result = sample.trace(settings);
   Throughput throughput;
   throughput.cpu_seconds = double(std::clock() - cpu_start) / CLOCKS_PER_SEC;
+  throughput.thread_cpu_seconds = thread_cpu_seconds() - thread_cpu_start;
+  throughput.leaked_rays = result.energy.leaked_rays;
   throughput.paths_per_second = double(result.rays) / result.seconds;
   throughput.rays_per_path = double(result.energy.embree_queries) / double(result.rays);
   throughput.escaped = result.energy.escaped[0];
-  if (result.energy.leaked_rays != 0) std::fprintf(stderr, "WARNING: %llu leaked rays\n", (unsigned long long)result.energy.leaked_rays);
   return throughput;
 }
 
+// Best of `repeats` runs: the highest wall-clock throughput, and separately the least CPU time
+// (each is the run least disturbed by the other jobs on the machine); leaks summed over all runs.
 template <class F>
 Throughput best_of(int repeats, F&& run) {
   Throughput best;
+  best.cpu_seconds = best.thread_cpu_seconds = std::numeric_limits<double>::infinity();
   for (int i = 0; i < repeats; ++i) {
     const Throughput t = run();
-    if (t.paths_per_second > best.paths_per_second) best = t;
+    best.paths_per_second = std::max(best.paths_per_second, t.paths_per_second);
+    best.cpu_seconds = std::min(best.cpu_seconds, t.cpu_seconds);
+    best.thread_cpu_seconds = std::min(best.thread_cpu_seconds, t.thread_cpu_seconds);
+    best.rays_per_path = t.rays_per_path;
+    best.escaped = t.escaped;
+    best.leaked_rays += t.leaked_rays;
   }
   return best;
+}
+
+std::string load_average() {
+  std::FILE* file = std::fopen("/proc/loadavg", "r");
+  char text[128] = "?";
+  if (file) {
+    if (!std::fgets(text, sizeof text, file)) text[0] = '\0';
+    std::fclose(file);
+  }
+  std::string load(text);
+  while (!load.empty() && load.back() == '\n') load.pop_back();
+  return load;
+}
+
+std::string cpu_model() {
+  std::FILE* file = std::fopen("/proc/cpuinfo", "r");
+  std::string model = "?";
+  char line[512];
+  while (file && std::fgets(line, sizeof line, file)) {
+    std::string text(line);
+    if (text.rfind("model name", 0) == 0) {
+      model = text.substr(text.find(':') + 2);
+      model.pop_back();
+      break;
+    }
+  }
+  if (file) std::fclose(file);
+  return model;
 }
 
 }  // namespace
@@ -203,24 +382,40 @@ Throughput best_of(int repeats, F&& run) {
 int main(int argc, char** argv) {
   const std::uint64_t paths = argc > 1 ? std::strtoull(argv[1], nullptr, 10) : 2000000;
   const int repeats = argc > 2 ? std::atoi(argv[2]) : 3;
+  const std::string only = argc > 3 && std::string(argv[3]) != "all" ? argv[3] : "";
+  const std::string device_config = argc > 4 ? argv[4] : "";
+  if (paths == 0 || repeats < 1) {
+    std::fprintf(stderr, "usage: bench_tracer [paths_per_run>0] [repeats>=1] [scene-substring|all] [embree-config]\n");
+    return 2;
+  }
   const double theta_i_deg = 30.0;
   const glm::dvec3 wi = direction_from_degrees(theta_i_deg, 0.0);
   const std::complex<double> gold = materials::find_material("Au").index_at(550.0);
+  const std::size_t stream_batch = 512;
 
   const std::vector<std::pair<std::string, std::string>> cases = {
-      {"1D grating tile, 45 deg (4 triangles)", "vgroove:angle=45"},
-      {"V-cavity ensemble, Beckmann alpha=0.5", "vcavity:distribution=beckmann,alpha=0.5"},
-      {"groove mesh, 32768 Beckmann grooves (131k triangles)", "vgroove:distribution=beckmann,alpha=0.5,grooves=32768"},
-      {"Gaussian heightfield 256x256 (131k triangles)", "gaussian:slope=0.5,size=256"},
+      {"grating-45: 1D grating tile, 45 deg (4 triangles)", "vgroove:angle=45"},
+      {"vcavity: V-cavity ensemble, Beckmann alpha=0.5", "vcavity:distribution=beckmann,alpha=0.5"},
+      {"groove-mesh: 32768 Beckmann grooves (131k triangles)", "vgroove:distribution=beckmann,alpha=0.5,grooves=32768"},
+      {"gaussian: heightfield 256x256 (131k triangles)", "gaussian:slope=0.5,size=256"},
   };
-  EmbreeDevice device;
-  std::printf("bench_tracer: theta_i = %.0f deg, %llu paths per run, best of %d; full = Fresnel (Au 550 nm) + energy "
-              "and bounce tallies + leak checks\n\n",
-              theta_i_deg, (unsigned long long)paths, repeats);
-  std::printf("%-54s %3s %9s %9s %9s %6s %6s %9s %6s %6s\n", "scene", "thr", "full", "full F=1", "bare", "ratio",
-              "F=1/b", "cpu ratio", "r/path", "bare");
-  std::printf("%-54s %3s %9s %9s %9s\n", "", "", "Mpaths/s", "Mpaths/s", "Mpaths/s");
+  EmbreeDevice device(device_config);
+  std::printf("bench_tracer: theta_i = %.0f deg, %llu paths per run, best of %d\n", theta_i_deg,
+              (unsigned long long)paths, repeats);
+  std::printf("  Embree %s, device config '%s', CPU %s, %u hardware threads\n", embree_version().c_str(),
+              device_config.c_str(), cpu_model().c_str(), std::thread::hardware_concurrency());
+  std::printf("  load average at start: %s\n", load_average().c_str());
+  std::printf("  full  = the tracer: Fresnel (Au 550 nm) per bounce, energy + bounce tallies, leak checks\n");
+  std::printf("  F=1   = the tracer with perfect mirrors (no Fresnel)\n");
+  std::printf("  bare  = best of two bare Embree loops (intersect + reflect + wrap only): depth-first rtcIntersect1,\n");
+  std::printf("          and a wavefront of %zu paths per batch through rtcIntersect1M (coherent primaries)\n\n",
+              stream_batch);
+  std::printf("%-52s %3s %8s %8s %8s %8s | %6s %6s | %8s %8s %6s | %6s %5s\n", "scene", "thr", "full", "F=1",
+              "bare-1", "bare-M", "full/", "F=1/", "full", "bare", "full/", "rays/", "leaks");
+  std::printf("%-52s %3s %8s %8s %8s %8s | %6s %6s | %8s %8s %6s | %6s %5s\n", "", "", "Mpath/s", "Mpath/s",
+              "Mpath/s", "Mpath/s", "bare", "bare", "Mp/cpu-s", "Mp/cpu-s", "bare", "path", "");
   for (const auto& [name, spec] : cases) {
+    if (!only.empty() && name.find(only) == std::string::npos) continue;
     const geometry::Microsurface surface = geometry::make_microsurface(spec);
     const TracedSample sample(device, surface);
     const BareScene bare(device, surface.mesh, sample.scene());
@@ -235,20 +430,35 @@ int main(int argc, char** argv) {
       TraceSettings mirror = settings;
       mirror.eta.clear();
       const Throughput full_mirror = best_of(repeats, [&] { return run_full(sample, mirror); });
-      const Throughput base = best_of(repeats, [&] { return run_bare(bare, sample.target(), wi, paths, threads); });
-      std::printf("%-54s %3d %9.2f %9.2f %9.2f %6.2f %6.2f %9.2f %6.2f %6.2f\n", name.c_str(), threads,
-                  full.paths_per_second / 1e6, full_mirror.paths_per_second / 1e6, base.paths_per_second / 1e6,
-                  full.paths_per_second / base.paths_per_second, full_mirror.paths_per_second / base.paths_per_second,
-                  base.cpu_seconds / full.cpu_seconds, full.rays_per_path, base.rays_per_path);
+      const Throughput bare_single = best_of(repeats, [&] { return run_bare(bare, sample.target(), wi, paths, threads); });
+      const Throughput bare_stream =
+          best_of(repeats, [&] { return run_bare_stream(bare, sample.target(), wi, paths, threads, stream_batch); });
+      const double best_bare = std::max(bare_single.paths_per_second, bare_stream.paths_per_second);
+      // CPU throughput: the calling thread's CPU time with 1 thread, the process's with 2.
+      const auto cpu_rate = [&](const Throughput& t) {
+        return double(paths) / (threads == 1 ? t.thread_cpu_seconds : t.cpu_seconds) / 1e6;
+      };
+      const double best_bare_cpu = std::max(cpu_rate(bare_single), cpu_rate(bare_stream));
+      std::printf("%-52s %3d %8.2f %8.2f %8.2f %8.2f | %6.2f %6.2f | %8.2f %8.2f %6.2f | %6.2f %5llu\n",
+                  name.c_str(), threads, full.paths_per_second / 1e6, full_mirror.paths_per_second / 1e6,
+                  bare_single.paths_per_second / 1e6, bare_stream.paths_per_second / 1e6,
+                  full.paths_per_second / best_bare, full_mirror.paths_per_second / best_bare, cpu_rate(full),
+                  best_bare_cpu, cpu_rate(full) / best_bare_cpu, full.rays_per_path,
+                  (unsigned long long)(full.leaked_rays + full_mirror.leaked_rays));
       if (threads == 1) {
-        full_one = full.paths_per_second, bare_one = base.paths_per_second;
+        full_one = full.paths_per_second, bare_one = best_bare;
       } else {
-        std::printf("%-54s     2-vs-1 threads (wall clock): full %.2fx, bare %.2fx\n", "", full.paths_per_second / full_one,
-                    base.paths_per_second / bare_one);
+        std::printf("%-52s     2 threads / 1 thread (wall clock): full %.2fx, bare %.2fx\n", "",
+                    full.paths_per_second / full_one, best_bare / bare_one);
       }
+      std::fflush(stdout);
     }
   }
-  std::printf("\nratio = full / bare (wall clock); F=1/b = full tracer without Fresnel / bare; cpu ratio = bare CPU time / "
-              "full CPU time.\n");
+  std::printf("\n  load average at end: %s\n", load_average().c_str());
+  std::printf("full/bare, F=1/bare: wall-clock throughput over the best bare loop's. Mp/cpu-s: million paths per CPU\n"
+              "second (1 thread: the tracing thread's own CPU time, so other jobs on the machine hardly matter).\n"
+              "leaks: rays the full tracer lost through the surface, summed over all its runs (must be 0).\n"
+              "Issue 3 §4 targets: full >= 0.8 x best bare with 2 threads (13.7 / 9.3 Mpaths/s for the 4-triangle\n"
+              "tile / 131k groove mesh on a quiet 2-core machine), and 2 threads >= 1.7 x 1 thread.\n");
   return 0;
 }
