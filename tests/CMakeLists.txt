@@ -26,10 +26,12 @@ gonio_test_area(stability DEPS gonio_stability)
 gonio_test_area(geometry DEPS gonio_geometry)
 gonio_test_area(tracer DEPS gonio_tracer gonio_geometry)
 gonio_test_area(measurement DEPS gonio_measurement fmt::fmt)
+gonio_test_area(validation DEPS gonio_validation)
 gonio_test_area(io DEPS gonio_io)
 gonio_test_area(campaign DEPS gonio_campaign)
 gonio_test_area(devices DEPS gonio_devices gonio_detector)
 gonio_test_area(cli DEPS gonio_core nlohmann_json::nlohmann_json)
+gonio_test_area(fit DEPS gonio_fit gonio_measurement gonio_geometry fmt::fmt)
 
 # Benchmarks (label bench, opt-in).
 add_subdirectory(bench)
