@@ -76,7 +76,7 @@ constexpr double kWrapBackUpRelative = 1e-5;
 // A bounce point within this distance (× tile scale) of its triangle's border is tested against
 // the triangle's concave neighbours in double precision (SurfaceScene::nearest_concave_neighbour_hit):
 // the float ray's origin is only good to ~6e-8 × scale, and it is backed up by kBackUpRelative.
-constexpr double kNearBorderRelative = 1e-6;
+constexpr double kNearBorderRelative = 2.5e-7;
 // A ray still wrapping around the tile after this many crossings travels (numerically) parallel
 // to the surface, e.g. along a groove, and would wrap forever: its energy is reported as truncated.
 // (A grazing 89.9° ray along 85° grooves needs ~3300 crossings to reach the valley.)
@@ -225,28 +225,88 @@ void trace_block(const RunContext& run, const Facets& facets, std::uint64_t firs
   rtcInitIntersectContext(&filter_context.embree);
   filter_context.rays = &filter_state;
 
+  // Where a ray at `point` going `direction` leaves the tracer's box if it hits nothing.
+  const auto box_exit = [&](const glm::dvec3& point, const glm::dvec3& direction, Exit& exit) {
+    double t_exit = std::numeric_limits<double>::infinity();
+    exit = Exit::None;
+    const auto consider = [&](double t, Exit which) {
+      if (t < t_exit) t_exit = t, exit = which;
+    };
+    if (direction.x > 0.0) consider((upper.x - point.x) / direction.x, Exit::SideX);
+    if (direction.x < 0.0) consider((lower.x - point.x) / direction.x, Exit::SideX);
+    if (direction.y > 0.0) consider((upper.y - point.y) / direction.y, Exit::SideY);
+    if (direction.y < 0.0) consider((lower.y - point.y) / direction.y, Exit::SideY);
+    if (direction.z > 0.0) consider((upper.z - point.z) / direction.z, Exit::Top);
+    if (direction.z < 0.0) consider((lower.z - point.z) / direction.z, Exit::Bottom);
+    return std::max(t_exit, 0.0);
+  };
+  const auto make_query = [&](const glm::dvec3& point, const glm::dvec3& direction, double back_up, double t_exit) {
+    const glm::dvec3 origin = point - back_up * direction;
+    RTCRayHit query;
+    query.ray.org_x = static_cast<float>(origin.x);
+    query.ray.org_y = static_cast<float>(origin.y);
+    query.ray.org_z = static_cast<float>(origin.z);
+    query.ray.dir_x = static_cast<float>(direction.x);
+    query.ray.dir_y = static_cast<float>(direction.y);
+    query.ray.dir_z = static_cast<float>(direction.z);
+    query.ray.tnear = 0.0f;
+    // A little past the exit, so a hit on a facet's border edge at the wrap plane is not lost.
+    query.ray.tfar = static_cast<float>(back_up + t_exit + run.back_up);
+    query.ray.time = 0.0f;
+    query.ray.mask = 0xFFFFFFFFu;
+    query.ray.id = 0;
+    query.ray.flags = 0;
+    query.hit.geomID = RTC_INVALID_GEOMETRY_ID;
+    query.hit.instID[0] = RTC_INVALID_GEOMETRY_ID;
+    return query;
+  };
+
+  // Rays start in chunks: the chunk's first queries (from above the tile, in ray order, so
+  // spatially coherent with the default strata) go to Embree as one coherent stream, and the
+  // records of the facets they hit are fetched while the paths before them are followed.
+  struct PathStart {
+    RayRandomStream random{0, 0};
+    RayFrame cavity_frame;
+    glm::dvec3 direction{0.0}, point{0.0};
+    bool below_horizon = false;
+  };
+  constexpr std::size_t kChunk = 64;
+  std::array<PathStart, kChunk> starts;
+  std::array<RTCRayHit, kChunk> first_queries;
+  RTCIntersectContext coherent_context;
+  rtcInitIntersectContext(&coherent_context);
+  coherent_context.flags = RTC_INTERSECT_CONTEXT_FLAG_COHERENT;
+
   std::array<double, kMaxWavelengths> weights;
-  for (std::uint64_t ray = first_ray; ray < end_ray; ++ray) {
-    RayRandomStream random(settings.seed, ray);
+  for (std::uint64_t chunk = first_ray; chunk < end_ray; chunk += kChunk) {
+   const std::size_t chunk_rays = static_cast<std::size_t>(std::min<std::uint64_t>(kChunk, end_ray - chunk));
+   for (std::size_t i = 0; i < chunk_rays; ++i) {
+    const std::uint64_t ray = chunk + i;
+    PathStart& start = starts[i];
+    start.random = RayRandomStream(settings.seed, ray);
+    start.below_horizon = false;
+    RayRandomStream& random = start.random;
     // Draw order per ray: [frame point (V-cavity)], [incident direction], origin u0, u1,
     // [diffuse bounces 2 each]. Each hook draws from the ray's stream only if it wants to.
-    RayFrame cavity_frame;
     if (target.frame_per_ray) {
       const glm::dvec2 u = settings.frame_point ? settings.frame_point(ray, random)
                                                 : glm::dvec2(random.uniform(), random.uniform());
-      cavity_frame = target.frame_per_ray(u);
+      start.cavity_frame = target.frame_per_ray(u);
     }
-    const RayFrame& frame = target.frame_per_ray ? cavity_frame : target.frame;
+    const RayFrame& frame = target.frame_per_ray ? start.cavity_frame : target.frame;
     glm::dvec3 towards_surface = run.towards_surface_sample;
     if (settings.incident_direction_per_ray) {
       const glm::dvec3 wi = settings.incident_direction_per_ray(ray, random);
       if (!(wi.z > 0.0)) {  // from below the horizon: never reaches the sample
-        for (std::size_t w = 0; w < wavelengths; ++w) tally.missed[w] += 1.0;
+        start.below_horizon = true;
+        first_queries[i] = make_query(glm::dvec3(0.0), glm::dvec3(0.0, 0.0, -1.0), 0.0, 0.0);
+        first_queries[i].ray.tfar = -1.0f;  // inactive: Embree skips a ray with tfar < tnear
         continue;
       }
       towards_surface = -glm::normalize(wi);
     }
-    glm::dvec3 direction = glm::normalize(frame.scene_from_sample * towards_surface);
+    glm::dvec3& direction = start.direction;
+    direction = glm::normalize(frame.scene_from_sample * towards_surface);
     glm::dvec2 entry;
     if (settings.entry_point) {
       entry = settings.entry_point(ray, random);
@@ -261,11 +321,32 @@ void trace_block(const RunContext& run, const Facets& facets, std::uint64_t firs
     // The beam is infinite for a periodic tile (entry points uniform over the tile) and covers
     // the mesh's bounding box otherwise. The ray starts above the entry point, on its way to it.
     const glm::dvec3 aim(lower.x + entry.x * (upper.x - lower.x), lower.y + entry.y * (upper.y - lower.y), upper.z);
-    glm::dvec3 point = aim + direction * ((scene.start_height() - upper.z) / direction.z);
+    glm::dvec3& point = start.point;
+    point = aim + direction * ((scene.start_height() - upper.z) / direction.z);
     if (periodic) {  // the same ray, moved by whole periods into the tile
       point.x -= period.x * std::floor((point.x - lower.x) / period.x);
       point.y -= period.y * std::floor((point.y - lower.y) / period.y);
     }
+    Exit exit;
+    first_queries[i] = make_query(point, direction, 0.0, box_exit(point, direction, exit));
+   }
+   rtcIntersect1M(scene.get(), &coherent_context, first_queries.data(), static_cast<unsigned>(chunk_rays),
+                  sizeof(RTCRayHit));
+   for (std::size_t i = 0; i < chunk_rays; ++i) {
+     if (first_queries[i].hit.geomID != RTC_INVALID_GEOMETRY_ID) scene.prefetch(first_queries[i].hit.primID);
+   }
+
+   for (std::size_t i = 0; i < chunk_rays; ++i) {
+    const std::uint64_t ray = chunk + i;
+    PathStart& start = starts[i];
+    if (start.below_horizon) {
+      for (std::size_t w = 0; w < wavelengths; ++w) tally.missed[w] += 1.0;
+      continue;
+    }
+    RayRandomStream& random = start.random;
+    const RayFrame& frame = target.frame_per_ray ? start.cavity_frame : target.frame;
+    glm::dvec3 direction = start.direction, point = start.point;
+    bool first_query_done = true;  // by the chunk's stream
     std::fill_n(weights.begin(), wavelengths, 1.0);
     int bounces = 0;
     std::uint32_t previous_triangle = UINT32_MAX;
@@ -280,38 +361,12 @@ void trace_block(const RunContext& run, const Facets& facets, std::uint64_t firs
         break;
       }
       // Where the ray leaves the tracer's box if it hits nothing.
-      double t_exit = std::numeric_limits<double>::infinity();
-      Exit exit = Exit::None;
-      const auto consider = [&](double t, Exit which) {
-        if (t < t_exit) t_exit = t, exit = which;
-      };
-      if (direction.x > 0.0) consider((upper.x - point.x) / direction.x, Exit::SideX);
-      if (direction.x < 0.0) consider((lower.x - point.x) / direction.x, Exit::SideX);
-      if (direction.y > 0.0) consider((upper.y - point.y) / direction.y, Exit::SideY);
-      if (direction.y < 0.0) consider((lower.y - point.y) / direction.y, Exit::SideY);
-      if (direction.z > 0.0) consider((upper.z - point.z) / direction.z, Exit::Top);
-      if (direction.z < 0.0) consider((lower.z - point.z) / direction.z, Exit::Bottom);
-      t_exit = std::max(t_exit, 0.0);
+      Exit exit;
+      const double t_exit = box_exit(point, direction, exit);
 
       const bool after_wrap = wraps > 0 && previous_triangle == UINT32_MAX;
       const double back_up = after_wrap ? run.wrap_back_up : (bounces > 0 ? run.back_up : 0.0);
-      const glm::dvec3 origin = point - back_up * direction;
-      RTCRayHit query;
-      query.ray.org_x = static_cast<float>(origin.x);
-      query.ray.org_y = static_cast<float>(origin.y);
-      query.ray.org_z = static_cast<float>(origin.z);
-      query.ray.dir_x = static_cast<float>(direction.x);
-      query.ray.dir_y = static_cast<float>(direction.y);
-      query.ray.dir_z = static_cast<float>(direction.z);
-      query.ray.tnear = 0.0f;
-      // A little past the exit, so a hit on a facet's border edge at the wrap plane is not lost.
-      query.ray.tfar = static_cast<float>(back_up + t_exit + run.back_up);
-      query.ray.time = 0.0f;
-      query.ray.mask = 0xFFFFFFFFu;
-      query.ray.id = 0;
-      query.ray.flags = 0;
-      query.hit.geomID = RTC_INVALID_GEOMETRY_ID;
-      query.hit.instID[0] = RTC_INVALID_GEOMETRY_ID;
+      RTCRayHit query = first_query_done ? first_queries[i] : make_query(point, direction, back_up, t_exit);
       filter_state.bounce_point = point;
       filter_state.back_window = static_cast<float>(back_up);
       filter_state.previous_triangle = previous_triangle;
@@ -321,7 +376,8 @@ void trace_block(const RunContext& run, const Facets& facets, std::uint64_t firs
       // with the filter, which gives what a filtered query would have given.
       const bool from_above = bounces == 0 && wraps == 0;
       filter_context.embree.filter = from_above ? nullptr : filter_hits;
-      rtcIntersect1(scene.get(), &filter_context.embree, &query);
+      if (!first_query_done) rtcIntersect1(scene.get(), &filter_context.embree, &query);
+      first_query_done = false;
       ++tally.embree_queries;
       if (from_above && query.hit.geomID != RTC_INVALID_GEOMETRY_ID &&
           glm::dot(glm::dvec3(query.ray.dir_x, query.ray.dir_y, query.ray.dir_z), scene.normal(query.hit.primID)) >= 0.0) {
@@ -450,6 +506,7 @@ void trace_block(const RunContext& run, const Facets& facets, std::uint64_t firs
         for (std::size_t w = 0; w < wavelengths; ++w) tally.truncated[w] += weights[w];
         break;
     }
+   }
   }
 }
 

@@ -77,19 +77,21 @@ class SurfaceScene {
   double scale() const { return scale_; }
 
   const glm::dvec3& normal(std::uint32_t triangle) const { return records_[triangle].normal; }
+  // Starts loading what the tracer reads about `triangle` (a hint; no effect on results).
+  void prefetch(std::uint32_t triangle) const { __builtin_prefetch(&records_[triangle]); }
   // Signed distance of p from the plane of `triangle` (positive on the front side).
   double signed_distance(std::uint32_t triangle, const glm::dvec3& p) const {
     const TriangleRecord& record = records_[triangle];
-    return glm::dot(record.normal, p) - record.plane_offset;
+    return glm::dot(record.normal, p) - glm::dot(record.normal, record.corner(0));
   }
   // The point of `triangle` at barycentric coordinates (u, v) (Embree's: p0 + u (p1 − p0) +
   // v (p2 − p0)), clamped into the triangle and evaluated in double: exactly on the facet,
   // whatever the float hit's rounding.
   glm::dvec3 point_on_triangle(std::uint32_t triangle, double u, double v) const;
-  // Distance (in the plane) from the point at barycentric (u, v) to the nearest edge of `triangle`.
+  // A lower bound of the distance (in the plane) from the point at barycentric (u, v) to the
+  // nearest edge of `triangle`.
   double distance_to_border(std::uint32_t triangle, double u, double v) const {
-    const TriangleRecord& record = records_[triangle];
-    return std::min({(1.0 - u - v) * record.heights[0], u * record.heights[1], v * record.heights[2]});
+    return std::min({1.0 - u - v, u, v}) * static_cast<double>(records_[triangle].min_height);
   }
 
   // The nearest hit, in double precision, of the ray p + t·d (t ≥ 0) on a concave neighbour of
@@ -117,15 +119,16 @@ class SurfaceScene {
   std::vector<std::array<std::uint32_t, 3>> triangles_;
   std::vector<glm::dvec3> normals_;
   std::vector<double> plane_offsets_;
-  // What the tracer reads about a triangle at every hit, in one 128-byte record (two cache lines,
-  // the first holding what the intersection filter needs): a 131k-triangle mesh does not fit in
-  // cache, and separate arrays cost a miss each.
+  // What the tracer reads about a triangle at every hit, in one 64-byte record (one cache line):
+  // a 131k-triangle mesh does not fit in cache, and separate arrays cost a miss each. The corners
+  // are Embree's float vertices; in double, p1 − p0 and p2 − p0 are exact.
   struct alignas(64) TriangleRecord {
     glm::dvec3 normal{0.0};
-    double plane_offset = 0.0;
-    glm::dvec3 p0{0.0}, e1{0.0}, e2{0.0};  // corner 0 and the edges to corners 1 and 2
-    std::array<double, 3> heights{};       // distance of corner k from the opposite edge
+    std::array<glm::vec3, 3> corners{};
+    float min_height = 0.0f;  // the least distance of a corner from the opposite edge
+    glm::dvec3 corner(int k) const { return glm::dvec3(corners[k]); }
   };
+  static_assert(sizeof(TriangleRecord) == 64);
   std::vector<TriangleRecord> records_;
   // Concave neighbours of triangle i: concave_neighbours_[neighbour_begin_[i] .. neighbour_begin_[i+1]).
   std::vector<std::uint32_t> neighbour_begin_, concave_neighbours_;
