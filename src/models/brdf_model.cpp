@@ -12,6 +12,10 @@ std::string parameter_names(const BrdfModel& model) {
   return names.empty() ? "(none)" : names;
 }
 
+quad Brdf::evaluate_quad(const glm::dvec3&, const glm::dvec3&) const {
+  throw std::logic_error("this Brdf has no quad-precision formula (evaluate_quad)");
+}
+
 std::unique_ptr<Brdf> BrdfModel::bind(std::span<const double> parameter_values) const {
   const auto& specs = parameters();
   if (parameter_values.size() != specs.size()) {

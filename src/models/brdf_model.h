@@ -10,6 +10,12 @@
 // Directions are unit vectors in the local frame of core/conventions.h (pointing away from the
 // surface). Every f is finite and ≥ 0 on the open upper hemisphere and 0 when ωi or ωo is at or
 // below the horizon (cos θ ≤ 0), so f · cos θ is always finite.
+//
+// Precision: every model of the registry writes its formula once, as a template on the scalar
+// type (models/model_base.h, FormulaBrdf), instantiated with double for evaluate() and with quad
+// (__float128) for evaluate_quad(), the reference of `gonio stability` (src/stability/model_cases.cpp).
+#include "core/real.h"
+
 #include <glm/glm.hpp>
 
 #include <map>
@@ -45,6 +51,12 @@ class Brdf {
   virtual ~Brdf() = default;
   // f_r(ωi, ωo) in 1/sr.
   virtual double evaluate(const glm::dvec3& wi, const glm::dvec3& wo) const = 0;
+  // The same f_r evaluated in quad precision: the same formula, the same double inputs and
+  // parameters converted exactly, every operation in __float128. Slow (software arithmetic); for
+  // the stability report and tests, not for production. The registry's models all provide it;
+  // a Brdf that is not a closed-form formula (e.g. tabulated data) may not, and then throws
+  // std::logic_error (the default).
+  virtual quad evaluate_quad(const glm::dvec3& wi, const glm::dvec3& wo) const;
 };
 
 class BrdfModel {

@@ -6,13 +6,15 @@
 
 #include <complex>
 #include <stdexcept>
+#include <type_traits>
 
 namespace gonio::models {
 namespace {
 
 enum class FresnelChoice { Exact, Schlick };
 
-class CookTorranceBrdf final : public Brdf {
+// Cook & Torrance 1981 (SIGGRAPH) as published, and the modern form (Walter et al. 2007): see cook_torrance.h.
+class CookTorranceBrdf final : public FormulaBrdf<CookTorranceBrdf> {
  public:
   CookTorranceBrdf(CookTorranceForm form, FresnelChoice fresnel, std::shared_ptr<const optics::MicrofacetDistribution> d,
                    double kd, double ks, std::complex<double> eta)
@@ -24,23 +26,29 @@ class CookTorranceBrdf final : public Brdf {
         eta_(eta),
         normal_reflectance_(optics::normal_incidence_reflectance<double>(eta)) {}
 
-  double evaluate(const glm::dvec3& wi, const glm::dvec3& wo) const override {
-    const MicrofacetTerms t = microfacet_.terms(wi, wo);
-    if (!t.valid) return 0.0;
-    const double diffuse = kd_ / kPi;
-    if (ks_ == 0.0 || t.D == 0.0 || t.G == 0.0) return diffuse;
-    const double F = fresnel(glm::dot(wi, t.half_vector));
+  template <class T> T f(const Vec3<T>& wi, const Vec3<T>& wo) const {
+    using math::pi;
+    const MicrofacetTermsOf<T> t = microfacet_.terms_of(wi, wo);
+    if (!t.valid) return T(0);
+    const T diffuse = T(kd_) / pi<T>();
+    if (ks_ == 0.0 || t.D == T(0) || t.G == T(0)) return diffuse;
+    const T F = fresnel(t.cos_theta_d);
     if (form_ == CookTorranceForm::Paper1981) {
-      const double D_1981 = kPi * t.D;  // the paper's D has no 1/π
-      return diffuse + ks_ * F * D_1981 * t.G / (kPi * t.cos_theta_i * t.cos_theta_o);
+      const T D_1981 = pi<T>() * t.D;  // the paper's D has no 1/π
+      return diffuse + T(ks_) * F * D_1981 * t.G / (pi<T>() * t.cos_theta_i * t.cos_theta_o);
     }
-    return diffuse + ks_ * F * t.D * t.G / (4.0 * t.cos_theta_i * t.cos_theta_o);
+    return diffuse + T(ks_) * F * t.D * t.G / (T(4) * t.cos_theta_i * t.cos_theta_o);
   }
 
  private:
-  double fresnel(double cos_theta_d) const {
-    if (fresnel_ == FresnelChoice::Schlick) return optics::fresnel_schlick<double>(cos_theta_d, normal_reflectance_);
-    return optics::fresnel_conductor<double>(cos_theta_d, eta_).R;
+  template <class T> T fresnel(T cos_theta_d) const {
+    const std::complex<T> eta(T(eta_.real()), T(eta_.imag()));
+    if (fresnel_ == FresnelChoice::Schlick) {
+      // F0 precomputed at binding for double; the quad reference forms it from the same index.
+      const T f0 = std::is_same_v<T, double> ? T(normal_reflectance_) : optics::normal_incidence_reflectance<T>(eta);
+      return optics::fresnel_schlick<T>(cos_theta_d, f0);
+    }
+    return optics::fresnel_conductor<T>(cos_theta_d, eta).R;
   }
 
   CookTorranceForm form_;

@@ -5,11 +5,12 @@
 namespace gonio::models {
 namespace {
 
-class LambertBrdf final : public Brdf {
+// f = ρ/π (Lambert 1760, Photometria).
+class LambertBrdf final : public FormulaBrdf<LambertBrdf> {
  public:
   explicit LambertBrdf(double albedo) : albedo_(albedo) {}
-  double evaluate(const glm::dvec3& wi, const glm::dvec3& wo) const override {
-    return above_horizon(wi, wo) ? albedo_ / kPi : 0.0;
+  template <class T> T f(const Vec3<T>& wi, const Vec3<T>& wo) const {
+    return above_horizon(wi, wo) ? T(albedo_) / math::pi<T>() : T(0);
   }
 
  private:

@@ -3,8 +3,34 @@
 #include "models/model_base.h"
 
 #include <stdexcept>
+#include <type_traits>
 
 namespace gonio::models {
+
+// The formulas of optics/microfacet_formulas.h for one bound distribution, in quad.
+class QuadDistribution {
+ public:
+  explicit QuadDistribution(const optics::MicrofacetDistribution& d)
+      : name_(d.name()), alpha_x_(d.alpha_x()), alpha_y_(d.alpha_y()) {
+    if (name_ == "gaussian") normalization_ = optics::gaussian_normalization<quad>(alpha_x_);
+    else if (name_ != "beckmann" && name_ != "ggx")
+      throw std::logic_error("MicrofacetBrdf: no quad-precision formula for distribution '" + name_ + "'");
+  }
+  quad D(const Vec3<quad>& m) const {
+    if (name_ == "beckmann") return optics::beckmann_D(m.x, m.y, m.z, alpha_x_, alpha_y_);
+    if (name_ == "ggx") return optics::ggx_D(m.x, m.y, m.z, alpha_x_, alpha_y_);
+    return optics::gaussian_D(m.x, m.y, m.z, alpha_x_, normalization_);
+  }
+  quad Lambda(const Vec3<quad>& w) const {
+    if (name_ == "beckmann") return optics::beckmann_lambda(w.x, w.y, w.z, alpha_x_, alpha_y_);
+    if (name_ == "ggx") return optics::ggx_lambda(w.x, w.y, w.z, alpha_x_, alpha_y_);
+    return optics::gaussian_lambda(w.x, w.y, w.z, alpha_x_, normalization_);
+  }
+
+ private:
+  std::string name_;
+  quad alpha_x_, alpha_y_, normalization_ = 0;
+};
 
 MicrofacetBrdf::MicrofacetBrdf(std::shared_ptr<const optics::MicrofacetDistribution> distribution,
                                optics::MaskingModel masking)
@@ -12,24 +38,65 @@ MicrofacetBrdf::MicrofacetBrdf(std::shared_ptr<const optics::MicrofacetDistribut
   if (!distribution_) throw std::invalid_argument("MicrofacetBrdf: no distribution");
 }
 
-MicrofacetTerms MicrofacetBrdf::terms(const glm::dvec3& wi, const glm::dvec3& wo) const {
-  MicrofacetTerms t;
+MicrofacetBrdf::~MicrofacetBrdf() = default;
+
+const QuadDistribution& MicrofacetBrdf::quad_distribution() const {
+  std::call_once(quad_once_, [this] { quad_ = std::make_unique<const QuadDistribution>(*distribution_); });
+  return *quad_;
+}
+
+template <class T> T MicrofacetBrdf::D_of(const glm::vec<3, T>& m) const {
+  if constexpr (std::is_same_v<T, double>) return distribution_->D(m);
+  else return quad_distribution().D(m);
+}
+
+template <class T> T MicrofacetBrdf::lambda_of(const glm::vec<3, T>& w) const {
+  if constexpr (std::is_same_v<T, double>) return distribution_->Lambda(w);
+  else return quad_distribution().Lambda(w);
+}
+
+template <class T>
+MicrofacetTermsOf<T> MicrofacetBrdf::terms_of(const glm::vec<3, T>& wi, const glm::vec<3, T>& wo) const {
+  MicrofacetTermsOf<T> t;
   if (!above_horizon(wi, wo)) return t;
   t.valid = true;
-  // ωi + ωo has z > 0 here, so it never vanishes (retro-reflection gives h = ωi exactly).
-  t.half_vector = glm::normalize(wi + wo);
-  t.D = distribution_->D(t.half_vector);
-  t.G = optics::masking_shadowing(masking_, *distribution_, wi, wo, t.half_vector);
+  // ωi + ωo has z > 0 here, so it never vanishes (retro-reflection gives h = ωi exactly). Scaled
+  // by 1/√(h·h) as glm::normalize does.
+  const glm::vec<3, T> sum = wi + wo;
+  const T length = math::sqrt(dot_of(sum, sum));
+  const glm::vec<3, T> h = sum * (T(1) / length);
+  t.half_vector = h;
+  t.D = D_of(h);
+  // G(ωi, ωo, h) as optics::masking_shadowing writes it (that one is double-only): χ⁺ of every
+  // cosine, then the chosen model's template of optics/masking.h. ωi·h = ωo·h = |ωi + ωo|/2 for
+  // unit vectors (ωi·(ωi + ωo) = 1 + ωi·ωo = |ωi + ωo|²/2): the dot products cancel where ωi and
+  // ωo are nearly opposite (grazing, near the mirror), the length does not.
+  const T cos_im = length / T(2), cos_om = cos_im;
+  if (cos_im > T(0) && cos_om > T(0) && h.z > T(0)) {
+    switch (masking_) {
+      case optics::MaskingModel::VCavity: t.G = optics::vcavity_G(h.z, wi.z, wo.z, cos_im, cos_om); break;
+      case optics::MaskingModel::SmithSeparable: t.G = optics::smith_separable_G(lambda_of(wi), lambda_of(wo)); break;
+      case optics::MaskingModel::SmithCorrelated: t.G = optics::smith_correlated_G(lambda_of(wi), lambda_of(wo)); break;
+    }
+  }
   t.cos_theta_i = wi.z;
   t.cos_theta_o = wo.z;
+  t.cos_theta_d = cos_im;
   return t;
 }
 
-double MicrofacetBrdf::evaluate(const glm::dvec3& wi, const glm::dvec3& wo) const {
-  const MicrofacetTerms t = terms(wi, wo);
-  if (!t.valid || t.D == 0.0 || t.G == 0.0) return 0.0;
-  return t.D * t.G / (4.0 * t.cos_theta_i * t.cos_theta_o);
+// Walter et al. 2007 (EGSR) eq. 20 with F = 1.
+template <class T> T MicrofacetBrdf::f(const glm::vec<3, T>& wi, const glm::vec<3, T>& wo) const {
+  const MicrofacetTermsOf<T> t = terms_of(wi, wo);
+  if (!t.valid || t.D == T(0) || t.G == T(0)) return T(0);
+  return t.D * t.G / (T(4) * t.cos_theta_i * t.cos_theta_o);
 }
+
+template double MicrofacetBrdf::f<double>(const glm::dvec3&, const glm::dvec3&) const;
+template quad MicrofacetBrdf::f<quad>(const glm::vec<3, quad>&, const glm::vec<3, quad>&) const;
+template MicrofacetTermsOf<double> MicrofacetBrdf::terms_of<double>(const glm::dvec3&, const glm::dvec3&) const;
+template MicrofacetTermsOf<quad> MicrofacetBrdf::terms_of<quad>(const glm::vec<3, quad>&,
+                                                                const glm::vec<3, quad>&) const;
 
 ChoiceSpec distribution_choice() {
   return {"distribution", {"beckmann", "ggx", "gaussian"}, "beckmann",

@@ -1,12 +1,17 @@
 #pragma once
-// What every concrete model shares: its self-description held as data, and the geometry helpers
-// the formulas are written with. The formulas themselves live in one file per model family.
+// What every concrete model shares: its self-description held as data, the base class that turns
+// one templated formula into both evaluate() (double) and evaluate_quad() (quad), and the
+// geometry helpers the formulas are written with. The formulas themselves live in one file per
+// model family.
 #include "core/conventions.h"
+#include "core/real.h"
 #include "models/brdf_model.h"
+#include "optics/fresnel.h"
 
 #include <glm/glm.hpp>
 
 #include <functional>
+#include <limits>
 #include <utility>
 
 namespace gonio::models {
@@ -43,13 +48,76 @@ class DescribedModel final : public BrdfModel {
   Binder binder_;
 };
 
+// A direction with components of the scalar type T (glm::dvec3 for T = double). GLM's arithmetic
+// works for __float128, but glm::dot/normalize/length static_assert numeric_limits<T>::is_iec559,
+// which libstdc++ does not set for __float128; the formulas use dot_of below instead.
+template <class T> using Vec3 = glm::vec<3, T>;
+
+// a·b summed in the order glm::dot uses, so the double path rounds exactly as before.
+template <class T> T dot_of(const Vec3<T>& a, const Vec3<T>& b) { return a.x * b.x + a.y * b.y + a.z * b.z; }
+
+// A Brdf whose formula is one member template of the derived class,
+//   template <class T> T f(const Vec3<T>& wi, const Vec3<T>& wo) const,
+// written with gonio::math:: (core/real.h); evaluate() instantiates it with double, evaluate_quad()
+// with quad on the exactly converted inputs, and the parameters are the bound doubles (converted
+// exactly too), so the stability report compares rounding of the formula alone.
+template <class Derived> class FormulaBrdf : public Brdf {
+ public:
+  double evaluate(const glm::dvec3& wi, const glm::dvec3& wo) const final {
+    return static_cast<const Derived&>(*this).template f<double>(wi, wo);
+  }
+  quad evaluate_quad(const glm::dvec3& wi, const glm::dvec3& wo) const final {
+    return static_cast<const Derived&>(*this).template f<quad>(Vec3<quad>(wi), Vec3<quad>(wo));
+  }
+};
+
 // Both directions strictly above the horizon; every model returns 0 otherwise.
-inline bool above_horizon(const glm::dvec3& wi, const glm::dvec3& wo) { return wi.z > 0.0 && wo.z > 0.0; }
+template <class T> bool above_horizon(const Vec3<T>& wi, const Vec3<T>& wo) { return wi.z > T(0) && wo.z > T(0); }
 
-// The mirror direction of ωi about the mean normal (Phong's R).
-inline glm::dvec3 mirror_direction(const glm::dvec3& wi) { return reflect_about(wi, glm::dvec3(0, 0, 1)); }
+// A cosine together with 1 − cos, each computed where it is accurate: near cos = 1 the difference
+// 1 − cos formed from cos would keep only its absolute accuracy (a large exponent n then amplifies
+// that n-fold), near cos = 0 the opposite holds.
+template <class T> struct CosineAndComplement {
+  T cos, one_minus_cos;
+};
 
-// max(0, x)^n without pow(0, 0) surprises being a question: pow(0, 0) = 1 is the limit of cos^0.
-inline double clamped_power(double x, double exponent) { return std::pow(x > 0.0 ? x : 0.0, exponent); }
+// r·ωo for r = (−ωi.x, −ωi.y, ωi.z), the mirror direction of ωi (Phong's R). 1 − r·ωo as
+// |r − ωo|²/2 (equal for unit vectors), whose components are differences of nearly equal inputs
+// near the highlight, hence exact; r·ωo itself from it while it is ≥ 1/2, and below that as a
+// compensated dot product (near r ⟂ ωo, e.g. retro-reflection at 45°, the plain one cancels).
+template <class T> CosineAndComplement<T> cosines_to_mirror(const Vec3<T>& wi, const Vec3<T>& wo) {
+  const T dx = wi.x + wo.x, dy = wi.y + wo.y, dz = wi.z - wo.z;
+  const T one_minus_cos = (dx * dx + dy * dy + dz * dz) / T(2);
+  if (one_minus_cos <= T(0.5)) return {T(1) - one_minus_cos, one_minus_cos};
+  // Each product exactly as hi + lo (fma), summed as if in twice the precision (fresnel.h's Sum2).
+  auto product = [](T a, T b) {
+    const T p = a * b;
+    return optics::detail::TwoFold<T>{p, math::fma(a, b, -p)};
+  };
+  const T cos = optics::detail::accurate_sum(product(wi.z, wo.z), product(-wi.x, wo.x), product(-wi.y, wo.y));
+  return {cos, one_minus_cos};
+}
+
+// max(0, cos)^n. Towards cos = 1 as exp(n log1p(−(1 − cos))): its relative rounding is
+// ~|n log cos| ε (≤ 745 ε while the result is a normal double) instead of the n ε of pow with a
+// rounded cos; below cos = 1/2 as pow(cos, n), whose n ε is then ≤ 745/log 2 ε for a normal result.
+// n = 0 gives 1 everywhere (the limit of cos^0, as pow(0, 0) = 1).
+template <class T> T cosine_power(const CosineAndComplement<T>& c, T exponent) {
+  using namespace math;
+  if (exponent == T(0)) return T(1);
+  if (!(c.cos > T(0))) return T(0);  // outside the lobe
+  if (c.cos < T(0.5)) return pow(c.cos, exponent);
+  return exp(exponent * log1p(-c.one_minus_cos));
+}
+
+// scale · e^x for scale > 0 without a subnormal intermediate: where e^x alone would be below the
+// normal double range (x < −708) but the product is not (a sharp lobe divided by tiny cosines at
+// grazing), e^x would keep only a few digits; there e^(x + log scale) is taken instead.
+template <class T> T scaled_exp(T scale, T x) {
+  using namespace math;
+  const T e = exp(x);
+  if (e >= T(std::numeric_limits<double>::min()) || !(scale > T(0))) return scale * e;
+  return exp(x + log(scale));
+}
 
 }  // namespace gonio::models

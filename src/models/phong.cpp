@@ -7,26 +7,33 @@ namespace {
 
 enum class PhongForm { Original1975, Normalized, BlinnHalfVector };
 
-class PhongBrdf final : public Brdf {
+// Phong 1975 (CACM 18(6)), Lewis 1994 (CGF 13(2)), Blinn 1977 (SIGGRAPH): see phong.h.
+class PhongBrdf final : public FormulaBrdf<PhongBrdf> {
  public:
   PhongBrdf(PhongForm form, double kd, double ks, double exponent)
       : form_(form), kd_(kd), ks_(ks), exponent_(exponent) {}
 
-  double evaluate(const glm::dvec3& wi, const glm::dvec3& wo) const override {
-    if (!above_horizon(wi, wo)) return 0.0;
-    const double diffuse = kd_ / kPi;
+  template <class T> T f(const Vec3<T>& wi, const Vec3<T>& wo) const {
+    using math::pi;
+    if (!above_horizon(wi, wo)) return T(0);
+    const T kd = T(kd_), ks = T(ks_), n = T(exponent_);
+    const T diffuse = kd / pi<T>();
     switch (form_) {
       case PhongForm::Original1975:
-        return diffuse + ks_ * clamped_power(glm::dot(mirror_direction(wi), wo), exponent_) / (kPi * wi.z);
+        return diffuse + ks * cosine_power(cosines_to_mirror(wi, wo), n) / (pi<T>() * wi.z);
       case PhongForm::Normalized:
-        return diffuse +
-               ks_ * (exponent_ + 2.0) / (2.0 * kPi) * clamped_power(glm::dot(mirror_direction(wi), wo), exponent_);
+        return diffuse + ks * (n + T(2)) / (T(2) * pi<T>()) * cosine_power(cosines_to_mirror(wi, wo), n);
       case PhongForm::BlinnHalfVector: {
-        const glm::dvec3 half = glm::normalize(wi + wo);
-        return diffuse + ks_ * (exponent_ + 8.0) / (8.0 * kPi) * clamped_power(half.z, exponent_);
+        // cos θh = hz/|h| for h = ωi + ωo, and 1 − cos θh = (hx² + hy²)/(|h| (|h| + hz)) from the
+        // horizontal components, so nothing cancels when h is near the normal.
+        const Vec3<T> h = wi + wo;
+        const T horizontal2 = h.x * h.x + h.y * h.y;
+        const T length = math::sqrt(horizontal2 + h.z * h.z);
+        const CosineAndComplement<T> cos_h{h.z / length, horizontal2 / (length * (length + h.z))};
+        return diffuse + ks * (n + T(8)) / (T(8) * pi<T>()) * cosine_power(cos_h, n);
       }
     }
-    return 0.0;
+    return T(0);
   }
 
  private:

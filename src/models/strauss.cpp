@@ -2,44 +2,37 @@
 
 #include "models/model_base.h"
 
-#include <algorithm>
-
 namespace gonio::models {
 
-double strauss_fresnel(double x) {
-  const double k = kStraussKf;
-  return (1.0 / ((x - k) * (x - k)) - 1.0 / (k * k)) / (1.0 / ((1.0 - k) * (1.0 - k)) - 1.0 / (k * k));
-}
-
-double strauss_shadow(double x) {
-  const double k = kStraussKg;
-  return (1.0 / ((1.0 - k) * (1.0 - k)) - 1.0 / ((x - k) * (x - k))) /
-         (1.0 / ((1.0 - k) * (1.0 - k)) - 1.0 / (k * k));
-}
+double strauss_shadow(double x) { return strauss_shadow_of_complement(1.0 - x); }
 
 namespace {
 
-// Angle from the normal normalized to [0, 1]; theta_of is stable near the pole.
-double normalized_angle(const glm::dvec3& w) { return std::clamp(theta_of(w) / (kPi / 2.0), 0.0, 1.0); }
-
-class StraussBrdf final : public Brdf {
+// Strauss 1990 (IEEE CG&A 10(6)), reflection part: see strauss.h.
+class StraussBrdf final : public FormulaBrdf<StraussBrdf> {
  public:
   StraussBrdf(double smoothness, double metalness, double transparency, double colour)
       : smoothness_(smoothness), metalness_(metalness), transparency_(transparency), colour_(colour) {}
 
-  double evaluate(const glm::dvec3& wi, const glm::dvec3& wo) const override {
-    if (!above_horizon(wi, wo)) return 0.0;
-    const double s = smoothness_, m = metalness_, t = transparency_;
-    const double rd = (1.0 - s * s * s) * (1.0 - t);
-    const double diffuse = (1.0 - m * s) * rd * colour_;  // Qd / cos θi
-    const double x_i = normalized_angle(wi), x_o = normalized_angle(wo);
-    const double fresnel_i = strauss_fresnel(x_i);
-    const double rn = (1.0 - t) - rd;
-    const double j = fresnel_i * strauss_shadow(x_i) * strauss_shadow(x_o);
-    const double rj = std::min(1.0, rn + (rn + kStraussKj) * j);
-    const double cs = 1.0 + m * (1.0 - fresnel_i) * (colour_ - 1.0);
-    const double specular = clamped_power(glm::dot(mirror_direction(wi), wo), 3.0 / (1.0 - s)) * rj * cs;  // Qs
-    return diffuse / kPi + specular / (kPi * wi.z);
+  template <class T> T f(const Vec3<T>& wi, const Vec3<T>& wo) const {
+    using namespace math;
+    if (!above_horizon(wi, wo)) return T(0);
+    const T s = T(smoothness_), m = T(metalness_), t = T(transparency_), c = T(colour_);
+    const T rd = (T(1) - s * s * s) * (T(1) - t);
+    const T diffuse = (T(1) - m * s) * rd * c;  // Qd / cos θi
+    // x = θ/(π/2) and its complement 1 − x = (π/2 − θ)/(π/2), each from its own atan2 so the
+    // shadowing G, which vanishes as 1 − x at grazing, keeps its relative accuracy there.
+    const T quarter_turn = pi<T>() / T(2);
+    auto x_of = [&](const Vec3<T>& w) { return clamp(atan2(hypot(w.x, w.y), w.z) / quarter_turn, T(0), T(1)); };
+    auto complement_of = [&](const Vec3<T>& w) { return clamp(atan2(w.z, hypot(w.x, w.y)) / quarter_turn, T(0), T(1)); };
+    const T x_i = x_of(wi);
+    const T fresnel_i = strauss_fresnel(x_i);
+    const T rn = (T(1) - t) - rd;
+    const T j = fresnel_i * strauss_shadow_of_complement(complement_of(wi)) * strauss_shadow_of_complement(complement_of(wo));
+    const T rj = min(T(1), rn + (rn + T(kStraussKj)) * j);
+    const T cs = T(1) + m * (T(1) - fresnel_i) * (c - T(1));
+    const T specular = cosine_power(cosines_to_mirror(wi, wo), T(3) / (T(1) - s)) * rj * cs;  // Qs
+    return diffuse / pi<T>() + specular / (pi<T>() * wi.z);
   }
 
  private:
