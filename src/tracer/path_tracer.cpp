@@ -279,234 +279,235 @@ void trace_block(const RunContext& run, const Facets& facets, std::uint64_t firs
 
   std::array<double, kMaxWavelengths> weights;
   for (std::uint64_t chunk = first_ray; chunk < end_ray; chunk += kChunk) {
-   const std::size_t chunk_rays = static_cast<std::size_t>(std::min<std::uint64_t>(kChunk, end_ray - chunk));
-   for (std::size_t i = 0; i < chunk_rays; ++i) {
-    const std::uint64_t ray = chunk + i;
-    PathStart& start = starts[i];
-    start.random = RayRandomStream(settings.seed, ray);
-    start.below_horizon = false;
-    RayRandomStream& random = start.random;
-    // Draw order per ray: [frame point (V-cavity)], [incident direction], origin u0, u1,
-    // [diffuse bounces 2 each]. Each hook draws from the ray's stream only if it wants to.
-    if (target.frame_per_ray) {
-      const glm::dvec2 u = settings.frame_point ? settings.frame_point(ray, random)
-                                                : glm::dvec2(random.uniform(), random.uniform());
-      start.cavity_frame = target.frame_per_ray(u);
-    }
-    const RayFrame& frame = target.frame_per_ray ? start.cavity_frame : target.frame;
-    glm::dvec3 towards_surface = run.towards_surface_sample;
-    if (settings.incident_direction_per_ray) {
-      const glm::dvec3 wi = settings.incident_direction_per_ray(ray, random);
-      if (!(wi.z > 0.0)) {  // from below the horizon: never reaches the sample
-        start.below_horizon = true;
-        first_queries[i] = make_query(glm::dvec3(0.0), glm::dvec3(0.0, 0.0, -1.0), 0.0, 0.0);
-        first_queries[i].ray.tfar = -1.0f;  // inactive: Embree skips a ray with tfar < tnear
-        continue;
+    const std::size_t chunk_rays = static_cast<std::size_t>(std::min<std::uint64_t>(kChunk, end_ray - chunk));
+    for (std::size_t i = 0; i < chunk_rays; ++i) {
+      const std::uint64_t ray = chunk + i;
+      PathStart& start = starts[i];
+      start.random = RayRandomStream(settings.seed, ray);
+      start.below_horizon = false;
+      RayRandomStream& random = start.random;
+      // Draw order per ray: [frame point (V-cavity)], [incident direction], origin u0, u1,
+      // [diffuse bounces 2 each]. Each hook draws from the ray's stream only if it wants to.
+      if (target.frame_per_ray) {
+        const glm::dvec2 u =
+            settings.frame_point ? settings.frame_point(ray, random) : glm::dvec2(random.uniform(), random.uniform());
+        start.cavity_frame = target.frame_per_ray(u);
       }
-      towards_surface = -glm::normalize(wi);
-    }
-    glm::dvec3& direction = start.direction;
-    direction = glm::normalize(frame.scene_from_sample * towards_surface);
-    glm::dvec2 entry;
-    if (settings.entry_point) {
-      entry = settings.entry_point(ray, random);
-    } else {
-      entry.x = random.uniform(), entry.y = random.uniform();
-      if (ray < strata) {
-        const std::uint64_t cell_x = ray % run.strata_x, cell_y = ray / run.strata_x;
-        entry.x = (static_cast<double>(cell_x) + entry.x) / static_cast<double>(run.strata_x);
-        entry.y = (static_cast<double>(cell_y) + entry.y) / static_cast<double>(run.strata_y);
+      const RayFrame& frame = target.frame_per_ray ? start.cavity_frame : target.frame;
+      glm::dvec3 towards_surface = run.towards_surface_sample;
+      if (settings.incident_direction_per_ray) {
+        const glm::dvec3 wi = settings.incident_direction_per_ray(ray, random);
+        if (!(wi.z > 0.0)) {  // from below the horizon: never reaches the sample
+          start.below_horizon = true;
+          first_queries[i] = make_query(glm::dvec3(0.0), glm::dvec3(0.0, 0.0, -1.0), 0.0, 0.0);
+          first_queries[i].ray.tfar = -1.0f;  // inactive: Embree skips a ray with tfar < tnear
+          continue;
+        }
+        towards_surface = -glm::normalize(wi);
       }
-    }
-    // The beam is infinite for a periodic tile (entry points uniform over the tile) and covers
-    // the mesh's bounding box otherwise. The ray starts above the entry point, on its way to it.
-    const glm::dvec3 aim(lower.x + entry.x * (upper.x - lower.x), lower.y + entry.y * (upper.y - lower.y), upper.z);
-    glm::dvec3& point = start.point;
-    point = aim + direction * ((scene.start_height() - upper.z) / direction.z);
-    if (periodic) {  // the same ray, moved by whole periods into the tile
-      point.x -= period.x * std::floor((point.x - lower.x) / period.x);
-      point.y -= period.y * std::floor((point.y - lower.y) / period.y);
-    }
-    Exit exit;
-    first_queries[i] = make_query(point, direction, 0.0, box_exit(point, direction, exit));
-   }
-   rtcIntersect1M(scene.get(), &coherent_context, first_queries.data(), static_cast<unsigned>(chunk_rays),
-                  sizeof(RTCRayHit));
-   for (std::size_t i = 0; i < chunk_rays; ++i) {
-     if (first_queries[i].hit.geomID != RTC_INVALID_GEOMETRY_ID) scene.prefetch(first_queries[i].hit.primID);
-   }
-
-   for (std::size_t i = 0; i < chunk_rays; ++i) {
-    const std::uint64_t ray = chunk + i;
-    PathStart& start = starts[i];
-    if (start.below_horizon) {
-      for (std::size_t w = 0; w < wavelengths; ++w) tally.missed[w] += 1.0;
-      continue;
-    }
-    RayRandomStream& random = start.random;
-    const RayFrame& frame = target.frame_per_ray ? start.cavity_frame : target.frame;
-    glm::dvec3 direction = start.direction, point = start.point;
-    bool first_query_done = true;  // by the chunk's stream
-    std::fill_n(weights.begin(), wavelengths, 1.0);
-    int bounces = 0;
-    std::uint32_t previous_triangle = UINT32_MAX;
-    double border_distance = 0.0;  // of the bounce point from the border of previous_triangle
-    std::uint64_t wraps = 0;
-    bool leaked = false;
-
-    enum class Fate { Escaped, Missed, FellThrough, Truncated } fate;
-    while (true) {
-      if (direction.z >= 0.0 && point.z >= upper.z) {  // above every facet, going up: gone
-        fate = Fate::Escaped;
-        break;
-      }
-      // Where the ray leaves the tracer's box if it hits nothing.
-      Exit exit;
-      const double t_exit = box_exit(point, direction, exit);
-
-      const bool after_wrap = wraps > 0 && previous_triangle == UINT32_MAX;
-      const double back_up = after_wrap ? run.wrap_back_up : (bounces > 0 ? run.back_up : 0.0);
-      RTCRayHit query = first_query_done ? first_queries[i] : make_query(point, direction, back_up, t_exit);
-      filter_state.bounce_point = point;
-      filter_state.back_window = static_cast<float>(back_up);
-      filter_state.previous_triangle = previous_triangle;
-      filter_state.nearest_back_face_t = std::numeric_limits<float>::infinity();
-      // The first query comes from above every facet: its nearest hit is a front face, so it
-      // goes without the filter; should it meet a back face (an overhang), it is asked again
-      // with the filter, which gives what a filtered query would have given.
-      const bool from_above = bounces == 0 && wraps == 0;
-      filter_context.embree.filter = from_above ? nullptr : filter_hits;
-      if (!first_query_done) rtcIntersect1(scene.get(), &filter_context.embree, &query);
-      first_query_done = false;
-      ++tally.embree_queries;
-      if (from_above && query.hit.geomID != RTC_INVALID_GEOMETRY_ID &&
-          glm::dot(glm::dvec3(query.ray.dir_x, query.ray.dir_y, query.ray.dir_z), scene.normal(query.hit.primID)) >= 0.0) {
-        query.ray.tfar = static_cast<float>(back_up + t_exit + run.back_up);
-        query.hit.geomID = RTC_INVALID_GEOMETRY_ID;
-        filter_context.embree.filter = filter_hits;
-        rtcIntersect1(scene.get(), &filter_context.embree, &query);
-        ++tally.embree_queries;
-      }
-      bool hit = query.hit.geomID != RTC_INVALID_GEOMETRY_ID;
-      std::uint32_t triangle = query.hit.primID;
-      double hit_u = query.hit.u, hit_v = query.hit.v;
-      double t_end = hit ? query.ray.tfar : back_up + t_exit;
-      // A bounce point this close to its triangle's border may be closer to a valley line than
-      // the float ray can resolve: the facet across the valley is intersected in double.
-      std::optional<glm::dvec3> neighbour_point;
-      if (previous_triangle != UINT32_MAX && border_distance < run.near_border) {
-        const SurfaceScene::NeighbourHit neighbour =
-            scene.nearest_concave_neighbour_hit(previous_triangle, point, direction);
-        // (With no Embree hit, t_end is where the ray leaves the box: 0 from a valley on its floor.)
-        if (neighbour.triangle != UINT32_MAX && (!hit || back_up + neighbour.t < t_end)) {
-          hit = true;
-          triangle = neighbour.triangle;
-          hit_u = neighbour.u, hit_v = neighbour.v;
-          t_end = back_up + neighbour.t;
-          neighbour_point = neighbour.point;
+      glm::dvec3& direction = start.direction;
+      direction = glm::normalize(frame.scene_from_sample * towards_surface);
+      glm::dvec2 entry;
+      if (settings.entry_point) {
+        entry = settings.entry_point(ray, random);
+      } else {
+        entry.x = random.uniform(), entry.y = random.uniform();
+        if (ray < strata) {
+          const std::uint64_t cell_x = ray % run.strata_x, cell_y = ray / run.strata_x;
+          entry.x = (static_cast<double>(cell_x) + entry.x) / static_cast<double>(run.strata_x);
+          entry.y = (static_cast<double>(cell_y) + entry.y) / static_cast<double>(run.strata_y);
         }
       }
-
-      // A ray that crossed a facet from behind before its hit (beyond the facet it just left)
-      // was inside the material: count it (a leak must never happen).
-      if (filter_state.nearest_back_face_t > back_up + run.back_up &&
-          filter_state.nearest_back_face_t < t_end - run.back_up) {
-        leaked = true;
+      // The beam is infinite for a periodic tile (entry points uniform over the tile) and covers
+      // the mesh's bounding box otherwise. The ray starts above the entry point, on its way to it.
+      const glm::dvec3 aim(lower.x + entry.x * (upper.x - lower.x), lower.y + entry.y * (upper.y - lower.y), upper.z);
+      glm::dvec3& point = start.point;
+      point = aim + direction * ((scene.start_height() - upper.z) / direction.z);
+      if (periodic) {  // the same ray, moved by whole periods into the tile
+        point.x -= period.x * std::floor((point.x - lower.x) / period.x);
+        point.y -= period.y * std::floor((point.y - lower.y) / period.y);
       }
+      Exit exit;
+      first_queries[i] = make_query(point, direction, 0.0, box_exit(point, direction, exit));
+    }
+    rtcIntersect1M(scene.get(), &coherent_context, first_queries.data(), static_cast<unsigned>(chunk_rays),
+                   sizeof(RTCRayHit));
+    for (std::size_t i = 0; i < chunk_rays; ++i) {
+      if (first_queries[i].hit.geomID != RTC_INVALID_GEOMETRY_ID) scene.prefetch(first_queries[i].hit.primID);
+    }
 
-      if (hit) {
-        if (bounces == settings.max_bounces) {
+    for (std::size_t i = 0; i < chunk_rays; ++i) {
+      const std::uint64_t ray = chunk + i;
+      PathStart& start = starts[i];
+      if (start.below_horizon) {
+        for (std::size_t w = 0; w < wavelengths; ++w) tally.missed[w] += 1.0;
+        continue;
+      }
+      RayRandomStream& random = start.random;
+      const RayFrame& frame = target.frame_per_ray ? start.cavity_frame : target.frame;
+      glm::dvec3 direction = start.direction, point = start.point;
+      bool first_query_done = true;  // by the chunk's stream
+      std::fill_n(weights.begin(), wavelengths, 1.0);
+      int bounces = 0;
+      std::uint32_t previous_triangle = UINT32_MAX;
+      double border_distance = 0.0;  // of the bounce point from the border of previous_triangle
+      std::uint64_t wraps = 0;
+      bool leaked = false;
+
+      enum class Fate { Escaped, Missed, FellThrough, Truncated } fate;
+      while (true) {
+        if (direction.z >= 0.0 && point.z >= upper.z) {  // above every facet, going up: gone
+          fate = Fate::Escaped;
+          break;
+        }
+        // Where the ray leaves the tracer's box if it hits nothing.
+        Exit exit;
+        const double t_exit = box_exit(point, direction, exit);
+
+        const bool after_wrap = wraps > 0 && previous_triangle == UINT32_MAX;
+        const double back_up = after_wrap ? run.wrap_back_up : (bounces > 0 ? run.back_up : 0.0);
+        RTCRayHit query = first_query_done ? first_queries[i] : make_query(point, direction, back_up, t_exit);
+        filter_state.bounce_point = point;
+        filter_state.back_window = static_cast<float>(back_up);
+        filter_state.previous_triangle = previous_triangle;
+        filter_state.nearest_back_face_t = std::numeric_limits<float>::infinity();
+        // The first query comes from above every facet: its nearest hit is a front face, so it
+        // goes without the filter; should it meet a back face (an overhang), it is asked again
+        // with the filter, which gives what a filtered query would have given.
+        const bool from_above = bounces == 0 && wraps == 0;
+        filter_context.embree.filter = from_above ? nullptr : filter_hits;
+        if (!first_query_done) rtcIntersect1(scene.get(), &filter_context.embree, &query);
+        first_query_done = false;
+        ++tally.embree_queries;
+        if (from_above && query.hit.geomID != RTC_INVALID_GEOMETRY_ID &&
+            glm::dot(glm::dvec3(query.ray.dir_x, query.ray.dir_y, query.ray.dir_z), scene.normal(query.hit.primID)) >=
+                0.0) {
+          query.ray.tfar = static_cast<float>(back_up + t_exit + run.back_up);
+          query.hit.geomID = RTC_INVALID_GEOMETRY_ID;
+          filter_context.embree.filter = filter_hits;
+          rtcIntersect1(scene.get(), &filter_context.embree, &query);
+          ++tally.embree_queries;
+        }
+        bool hit = query.hit.geomID != RTC_INVALID_GEOMETRY_ID;
+        std::uint32_t triangle = query.hit.primID;
+        double hit_u = query.hit.u, hit_v = query.hit.v;
+        double t_end = hit ? query.ray.tfar : back_up + t_exit;
+        // A bounce point this close to its triangle's border may be closer to a valley line than
+        // the float ray can resolve: the facet across the valley is intersected in double.
+        std::optional<glm::dvec3> neighbour_point;
+        if (previous_triangle != UINT32_MAX && border_distance < run.near_border) {
+          const SurfaceScene::NeighbourHit neighbour =
+              scene.nearest_concave_neighbour_hit(previous_triangle, point, direction);
+          // (With no Embree hit, t_end is where the ray leaves the box: 0 from a valley on its floor.)
+          if (neighbour.triangle != UINT32_MAX && (!hit || back_up + neighbour.t < t_end)) {
+            hit = true;
+            triangle = neighbour.triangle;
+            hit_u = neighbour.u, hit_v = neighbour.v;
+            t_end = back_up + neighbour.t;
+            neighbour_point = neighbour.point;
+          }
+        }
+
+        // A ray that crossed a facet from behind before its hit (beyond the facet it just left)
+        // was inside the material: count it (a leak must never happen).
+        if (filter_state.nearest_back_face_t > back_up + run.back_up &&
+            filter_state.nearest_back_face_t < t_end - run.back_up) {
+          leaked = true;
+        }
+
+        if (hit) {
+          if (bounces == settings.max_bounces) {
+            fate = Fate::Truncated;
+            break;
+          }
+          ++bounces;
+          point = neighbour_point ? *neighbour_point : scene.point_on_triangle(triangle, hit_u, hit_v);
+          border_distance = scene.distance_to_border(triangle, hit_u, hit_v);
+          const glm::dvec3& normal = scene.normal(triangle);  // front side = the side the ray came from
+          if (diffuse) {
+            const double albedo = target.lambertian_albedo;
+            for (std::size_t w = 0; w < wavelengths; ++w) {
+              tally.absorbed[w] += weights[w] * (1.0 - albedo);
+              weights[w] *= albedo;
+            }
+            const double v0 = random.uniform(), v1 = random.uniform();
+            const glm::dvec3 sample_normal = glm::normalize(frame.sample_normal_from_scene * normal);
+            direction = glm::normalize(frame.scene_from_sample * cosine_weighted_direction(sample_normal, v0, v1));
+          } else if (frame.orthonormal) {
+            const double cos_theta = -glm::dot(direction, normal);
+            if constexpr (Facets::kFresnel) facets.reflect(cos_theta, weights.data(), tally.absorbed.data());
+            direction = glm::normalize(reflect_about(-direction, normal));
+          } else {  // reflect in the sample frame: the scene frame is scaled (V-cavity)
+            const glm::dvec3 sample_direction = glm::normalize(frame.sample_from_scene * direction);
+            const glm::dvec3 sample_normal = glm::normalize(frame.sample_normal_from_scene * normal);
+            const double cos_theta = -glm::dot(sample_direction, sample_normal);
+            if constexpr (Facets::kFresnel) facets.reflect(cos_theta, weights.data(), tally.absorbed.data());
+            direction = glm::normalize(frame.scene_from_sample * reflect_about(-sample_direction, sample_normal));
+          }
+          previous_triangle = triangle;
+          continue;
+        }
+
+        if (exit == Exit::Top) {
+          fate = Fate::Escaped;
+          break;
+        }
+        if (!periodic) {  // left the finite sample's box
+          fate = bounces > 0 ? Fate::Escaped : Fate::Missed;
+          break;
+        }
+        if (exit == Exit::Bottom) {  // fell through a periodic tile: a leak
+          fate = Fate::FellThrough;
+          break;
+        }
+        // Wrap around: re-enter the tile from the opposite side.
+        point += t_exit * direction;
+        if (exit == Exit::SideX) point.x = direction.x > 0.0 ? lower.x : upper.x;
+        if (exit == Exit::SideY) point.y = direction.y > 0.0 ? lower.y : upper.y;
+        if (exit != Exit::SideX) {  // a corner crossing wraps both axes
+          if (point.x >= upper.x && direction.x > 0.0) point.x -= period.x;
+          if (point.x <= lower.x && direction.x < 0.0) point.x += period.x;
+        }
+        if (exit != Exit::SideY) {
+          if (point.y >= upper.y && direction.y > 0.0) point.y -= period.y;
+          if (point.y <= lower.y && direction.y < 0.0) point.y += period.y;
+        }
+        previous_triangle = UINT32_MAX;
+        if (++wraps > kMaxWrapsPerPath) {
           fate = Fate::Truncated;
           break;
         }
-        ++bounces;
-        point = neighbour_point ? *neighbour_point : scene.point_on_triangle(triangle, hit_u, hit_v);
-        border_distance = scene.distance_to_border(triangle, hit_u, hit_v);
-        const glm::dvec3& normal = scene.normal(triangle);  // front side = the side the ray came from
-        if (diffuse) {
-          const double albedo = target.lambertian_albedo;
-          for (std::size_t w = 0; w < wavelengths; ++w) {
-            tally.absorbed[w] += weights[w] * (1.0 - albedo);
-            weights[w] *= albedo;
-          }
-          const double v0 = random.uniform(), v1 = random.uniform();
-          const glm::dvec3 sample_normal = glm::normalize(frame.sample_normal_from_scene * normal);
-          direction = glm::normalize(frame.scene_from_sample * cosine_weighted_direction(sample_normal, v0, v1));
-        } else if (frame.orthonormal) {
-          const double cos_theta = -glm::dot(direction, normal);
-          if constexpr (Facets::kFresnel) facets.reflect(cos_theta, weights.data(), tally.absorbed.data());
-          direction = glm::normalize(reflect_about(-direction, normal));
-        } else {  // reflect in the sample frame: the scene frame is scaled (V-cavity)
-          const glm::dvec3 sample_direction = glm::normalize(frame.sample_from_scene * direction);
-          const glm::dvec3 sample_normal = glm::normalize(frame.sample_normal_from_scene * normal);
-          const double cos_theta = -glm::dot(sample_direction, sample_normal);
-          if constexpr (Facets::kFresnel) facets.reflect(cos_theta, weights.data(), tally.absorbed.data());
-          direction = glm::normalize(frame.scene_from_sample * reflect_about(-sample_direction, sample_normal));
-        }
-        previous_triangle = triangle;
-        continue;
       }
 
-      if (exit == Exit::Top) {
-        fate = Fate::Escaped;
-        break;
-      }
-      if (!periodic) {  // left the finite sample's box
-        fate = bounces > 0 ? Fate::Escaped : Fate::Missed;
-        break;
-      }
-      if (exit == Exit::Bottom) {  // fell through a periodic tile: a leak
-        fate = Fate::FellThrough;
-        break;
-      }
-      // Wrap around: re-enter the tile from the opposite side.
-      point += t_exit * direction;
-      if (exit == Exit::SideX) point.x = direction.x > 0.0 ? lower.x : upper.x;
-      if (exit == Exit::SideY) point.y = direction.y > 0.0 ? lower.y : upper.y;
-      if (exit != Exit::SideX) {  // a corner crossing wraps both axes
-        if (point.x >= upper.x && direction.x > 0.0) point.x -= period.x;
-        if (point.x <= lower.x && direction.x < 0.0) point.x += period.x;
-      }
-      if (exit != Exit::SideY) {
-        if (point.y >= upper.y && direction.y > 0.0) point.y -= period.y;
-        if (point.y <= lower.y && direction.y < 0.0) point.y += period.y;
-      }
-      previous_triangle = UINT32_MAX;
-      if (++wraps > kMaxWrapsPerPath) {
-        fate = Fate::Truncated;
-        break;
-      }
-    }
-
-    if (leaked || fate == Fate::FellThrough) ++tally.leaked_rays;
-    tally.max_bounces_seen = std::max<std::uint64_t>(tally.max_bounces_seen, bounces);
-    switch (fate) {
-      case Fate::Escaped: {
-        for (std::size_t w = 0; w < wavelengths; ++w) tally.escaped[w] += weights[w];
-        if (settings.tally_bounce_energy) {
-          if (tally.bounce_energy.size() <= static_cast<std::size_t>(bounces)) {
-            tally.bounce_energy.resize(bounces + 1, std::vector<double>(wavelengths, 0.0));
+      if (leaked || fate == Fate::FellThrough) ++tally.leaked_rays;
+      tally.max_bounces_seen = std::max<std::uint64_t>(tally.max_bounces_seen, bounces);
+      switch (fate) {
+        case Fate::Escaped: {
+          for (std::size_t w = 0; w < wavelengths; ++w) tally.escaped[w] += weights[w];
+          if (settings.tally_bounce_energy) {
+            if (tally.bounce_energy.size() <= static_cast<std::size_t>(bounces)) {
+              tally.bounce_energy.resize(bounces + 1, std::vector<double>(wavelengths, 0.0));
+            }
+            for (std::size_t w = 0; w < wavelengths; ++w) tally.bounce_energy[bounces][w] += weights[w];
           }
-          for (std::size_t w = 0; w < wavelengths; ++w) tally.bounce_energy[bounces][w] += weights[w];
+          if (sink) {
+            const glm::dvec3 sample_direction = glm::normalize(frame.sample_from_scene * direction);
+            sink->record({ray, sample_direction, bounces, std::span<const double>(weights.data(), wavelengths)});
+          }
+          break;
         }
-        if (sink) {
-          const glm::dvec3 sample_direction = glm::normalize(frame.sample_from_scene * direction);
-          sink->record({ray, sample_direction, bounces, std::span<const double>(weights.data(), wavelengths)});
-        }
-        break;
+        case Fate::Missed:
+          for (std::size_t w = 0; w < wavelengths; ++w) tally.missed[w] += weights[w];
+          break;
+        case Fate::FellThrough:
+          for (std::size_t w = 0; w < wavelengths; ++w) tally.leaked[w] += weights[w];
+          break;
+        case Fate::Truncated:
+          ++tally.truncated_rays;
+          for (std::size_t w = 0; w < wavelengths; ++w) tally.truncated[w] += weights[w];
+          break;
       }
-      case Fate::Missed:
-        for (std::size_t w = 0; w < wavelengths; ++w) tally.missed[w] += weights[w];
-        break;
-      case Fate::FellThrough:
-        for (std::size_t w = 0; w < wavelengths; ++w) tally.leaked[w] += weights[w];
-        break;
-      case Fate::Truncated:
-        ++tally.truncated_rays;
-        for (std::size_t w = 0; w < wavelengths; ++w) tally.truncated[w] += weights[w];
-        break;
     }
-   }
   }
 }
 
