@@ -196,11 +196,12 @@ Throughput run_bare(const BareScene& bare, const TraceTarget& target, const glm:
   return finish(paths, start, cpu_start, thread_cpu_start, escaped, queries);
 }
 
-// The same bare loop as a wavefront: per block, the live paths' rays are intersected together
-// through rtcIntersect1M (the primary rays in spatial order as one coherent stream, the bounce
-// rays as incoherent streams), then reflected or wrapped, and the finished paths dropped.
+// The same bare loop as a wavefront: per batch, the live paths' rays are intersected together
+// (the primary rays, in spatial order, as one coherent rtcIntersect1M stream; the bounce rays as
+// incoherent rtcIntersect1M streams, or one rtcIntersect1 each), then reflected or wrapped, and
+// the finished paths dropped.
 Throughput run_bare_stream(const BareScene& bare, const TraceTarget& target, const glm::dvec3& wi, std::uint64_t paths,
-                           int threads, std::size_t batch) {
+                           int threads, std::size_t batch, bool bounce_streams) {
   const SurfaceScene& scene = *target.scene;
   const glm::dvec3 lower = scene.lower(), upper = scene.upper();
   const double epsilon = 1e-4 * scene.scale();
@@ -277,7 +278,11 @@ Throughput run_bare_stream(const BareScene& bare, const TraceTarget& target, con
           RTCIntersectContext context;
           rtcInitIntersectContext(&context);
           context.flags = coherent ? RTC_INTERSECT_CONTEXT_FLAG_COHERENT : RTC_INTERSECT_CONTEXT_FLAG_INCOHERENT;
-          rtcIntersect1M(bare.get(), &context, rays.data(), unsigned(count), sizeof(RTCRayHit));
+          if (coherent || bounce_streams) {
+            rtcIntersect1M(bare.get(), &context, rays.data(), unsigned(count), sizeof(RTCRayHit));
+          } else {
+            for (std::size_t i = 0; i < count; ++i) rtcIntersect1(bare.get(), &context, &rays[i]);
+          }
           block_queries += count;
           coherent = false;
           kept = 0;
@@ -407,13 +412,15 @@ int main(int argc, char** argv) {
   std::printf("  load average at start: %s\n", load_average().c_str());
   std::printf("  full  = the tracer: Fresnel (Au 550 nm) per bounce, energy + bounce tallies, leak checks\n");
   std::printf("  F=1   = the tracer with perfect mirrors (no Fresnel)\n");
-  std::printf("  bare  = best of two bare Embree loops (intersect + reflect + wrap only): depth-first rtcIntersect1,\n");
-  std::printf("          and a wavefront of %zu paths per batch through rtcIntersect1M (coherent primaries)\n\n",
+  std::printf("  bare  = the best of three bare Embree loops (intersect + reflect + wrap only, Embree's Ng):\n");
+  std::printf("          bare-1 depth-first rtcIntersect1; bare-M a wavefront of %zu paths per batch, every bounce one\n",
               stream_batch);
-  std::printf("%-52s %3s %8s %8s %8s %8s | %6s %6s | %8s %8s %6s | %6s %5s\n", "scene", "thr", "full", "F=1",
-              "bare-1", "bare-M", "full/", "F=1/", "full", "bare", "full/", "rays/", "leaks");
-  std::printf("%-52s %3s %8s %8s %8s %8s | %6s %6s | %8s %8s %6s | %6s %5s\n", "", "", "Mpath/s", "Mpath/s",
-              "Mpath/s", "Mpath/s", "bare", "bare", "Mp/cpu-s", "Mp/cpu-s", "bare", "path", "");
+  std::printf("          rtcIntersect1M stream (primaries coherent); bare-C the same wavefront, coherent primary stream,\n");
+  std::printf("          bounce rays one rtcIntersect1 each\n\n");
+  std::printf("%-52s %3s %8s %8s %8s %8s %8s | %6s %6s | %8s %8s %6s | %6s %5s\n", "scene", "thr", "full", "F=1",
+              "bare-1", "bare-M", "bare-C", "full/", "F=1/", "full", "bare", "full/", "rays/", "leaks");
+  std::printf("%-52s %3s %8s %8s %8s %8s %8s | %6s %6s | %8s %8s %6s | %6s %5s\n", "", "", "Mpath/s", "Mpath/s",
+              "Mpath/s", "Mpath/s", "Mpath/s", "bare", "bare", "Mp/cpu-s", "Mp/cpu-s", "bare", "path", "");
   for (const auto& [name, spec] : cases) {
     if (!only.empty() && name.find(only) == std::string::npos) continue;
     const geometry::Microsurface surface = geometry::make_microsurface(spec);
@@ -431,17 +438,21 @@ int main(int argc, char** argv) {
       mirror.eta.clear();
       const Throughput full_mirror = best_of(repeats, [&] { return run_full(sample, mirror); });
       const Throughput bare_single = best_of(repeats, [&] { return run_bare(bare, sample.target(), wi, paths, threads); });
-      const Throughput bare_stream =
-          best_of(repeats, [&] { return run_bare_stream(bare, sample.target(), wi, paths, threads, stream_batch); });
-      const double best_bare = std::max(bare_single.paths_per_second, bare_stream.paths_per_second);
+      const Throughput bare_stream = best_of(
+          repeats, [&] { return run_bare_stream(bare, sample.target(), wi, paths, threads, stream_batch, true); });
+      const Throughput bare_hybrid = best_of(
+          repeats, [&] { return run_bare_stream(bare, sample.target(), wi, paths, threads, stream_batch, false); });
+      const double best_bare = std::max({bare_single.paths_per_second, bare_stream.paths_per_second,
+                                         bare_hybrid.paths_per_second});
       // CPU throughput: the calling thread's CPU time with 1 thread, the process's with 2.
       const auto cpu_rate = [&](const Throughput& t) {
         return double(paths) / (threads == 1 ? t.thread_cpu_seconds : t.cpu_seconds) / 1e6;
       };
-      const double best_bare_cpu = std::max(cpu_rate(bare_single), cpu_rate(bare_stream));
-      std::printf("%-52s %3d %8.2f %8.2f %8.2f %8.2f | %6.2f %6.2f | %8.2f %8.2f %6.2f | %6.2f %5llu\n",
+      const double best_bare_cpu = std::max({cpu_rate(bare_single), cpu_rate(bare_stream), cpu_rate(bare_hybrid)});
+      std::printf("%-52s %3d %8.2f %8.2f %8.2f %8.2f %8.2f | %6.2f %6.2f | %8.2f %8.2f %6.2f | %6.2f %5llu\n",
                   name.c_str(), threads, full.paths_per_second / 1e6, full_mirror.paths_per_second / 1e6,
                   bare_single.paths_per_second / 1e6, bare_stream.paths_per_second / 1e6,
+                  bare_hybrid.paths_per_second / 1e6,
                   full.paths_per_second / best_bare, full_mirror.paths_per_second / best_bare, cpu_rate(full),
                   best_bare_cpu, cpu_rate(full) / best_bare_cpu, full.rays_per_path,
                   (unsigned long long)(full.leaked_rays + full_mirror.leaked_rays));
