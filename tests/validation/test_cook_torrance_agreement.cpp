@@ -5,10 +5,9 @@
 #include "core/conventions.h"
 #include "geometry/microsurface.h"
 #include "measurement/measurement.h"
-#include "optics/fresnel.h"
-#include "optics/masking.h"
 #include "optics/microfacet.h"
 #include "tracer/embree_device.h"
+#include "validation/truths.h"
 
 #include <gtest/gtest.h>
 
@@ -20,14 +19,6 @@ using namespace gonio;
 using namespace gonio::measurement;
 
 namespace {
-
-double cook_torrance_single_bounce(const optics::MicrofacetDistribution& distribution, std::complex<double> eta,
-                                   const glm::dvec3& wi, const glm::dvec3& wo) {
-  const glm::dvec3 h = glm::normalize(wi + wo);
-  const double F = optics::fresnel_conductor(glm::dot(wi, h), eta).R;
-  const double G = optics::masking_shadowing(optics::MaskingModel::VCavity, distribution, wi, wo, h);
-  return F * distribution.D(h) * G / (4.0 * wi.z * wo.z);
-}
 
 struct Case {
   std::string distribution;
@@ -63,13 +54,16 @@ TEST(CookTorranceAgreement, VCavitySingleBounceMatchesTheMicrofacetFormula) {
     const glm::dvec3 wi = direction_from_degrees(c.theta_i, 0.0);
     for (const auto& reading : result.readings) {
       const glm::dvec3 wo = direction_from_degrees(reading.position.theta_deg, reading.position.phi_deg);
-      const double expected = cook_torrance_single_bounce(*distribution, c.eta, wi, wo);
+      if (reading.hits < 200) continue;  // a replicate error bar of a few hits is not yet a σ
+      // The formula averaged over the detector's cone, as the detector reads it.
+      const double expected = validation::detector_average(
+          [&](const glm::dvec3& w) { return validation::vcavity_single_bounce_brdf(*distribution, c.eta, wi, w); },
+          reading.position, settings.aperture_half_angle_deg);
       const double simulated = reading.single_bounce_brdf.value;
       const double sigma = reading.single_bounce_brdf.standard_error;
       if (glm::dot(wi, wo) > std::cos(radians_from_degrees(5.0))) continue;  // near retro: not a test of F D G
       ASSERT_GT(sigma, 0.0) << c.distribution << " theta_r " << reading.position.theta_deg;
-      // A 2° aperture averages the lobe: allow 1 % of it besides the statistics.
-      const double z = (simulated - expected) / std::hypot(sigma, 0.01 * expected);
+      const double z = (simulated - expected) / sigma;
       sum_z2 += z * z;
       ++count;
       EXPECT_LT(std::abs(z), 4.0) << c.distribution << " alpha " << c.alpha << " eta " << c.eta << " theta_i " << c.theta_i
