@@ -1,4 +1,5 @@
-// gonio stability: the numerical-stability report of every optics formula (issue 2 §4).
+// gonio stability: the numerical-stability report of every optics formula and analytic BRDF model
+// (issue 2 §4).
 #include "cli/command.h"
 #include "stability/stability_report.h"
 
@@ -9,8 +10,9 @@ namespace {
 
 CommandRegistration registration{
     "stability",
-    "Evaluate every optics formula in double against quad precision on an extreme grid; print, per\n"
-    "formula, the cases, the largest error and the non-finite count (exit 1 if any fails)",
+    "Evaluate every optics formula and every analytic BRDF model variant in double against quad\n"
+    "precision on an extreme grid; print, per formula, the cases, the largest error, the stated\n"
+    "tolerance and the non-finite count (exit 1 if any fails)",
     [](CLI::App& sub) -> Action {
       auto json = std::make_shared<bool>(false);
       sub.add_flag("--json", *json, "Print one JSON object");

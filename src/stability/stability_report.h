@@ -1,5 +1,6 @@
 #pragma once
-// The numerical-stability report of issue 2 §4: every optics formula evaluated in double and in
+// The numerical-stability report of issue 2 §4: every optics formula and every analytic BRDF model
+// variant (models/registry.h, Brdf::evaluate_quad) evaluated in double and in
 // quad precision on an extreme grid (θ up to and including 90° and 89.9999°, α from 1e-4 to 5,
 // n from 1 + 1e-9 to 100, k from 0 to 1000, η < 1 past the critical angle, half-vectors at the
 // highlight, retro-reflection ωi = ωo). `gonio stability` prints it; tests/stability fails on any

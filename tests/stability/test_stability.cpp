@@ -1,8 +1,12 @@
 // The suite fails on any non-finite value, out-of-range value or exceeded tolerance of the
 // numerical-stability report (issue 2 §4).
+#include "models/registry.h"
 #include "stability/stability_report.h"
 
 #include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
 
 TEST(StabilityReport, EveryFormulaIsFiniteInRangeAndWithinTolerance) {
   const auto report = gonio::stability::run_stability_report();
@@ -14,6 +18,14 @@ TEST(StabilityReport, EveryFormulaIsFiniteInRangeAndWithinTolerance) {
     EXPECT_GT(formula.cases, 0u) << formula.formula;
   }
   EXPECT_TRUE(report.passed()) << report.to_table();
+  // Every model variant is compared against its quad formula, with a finite stated tolerance.
+  for (const auto& model : gonio::models::all_model_variants()) {
+    const auto row = std::find_if(report.formulas.begin(), report.formulas.end(),
+                                  [&](const auto& formula) { return formula.formula == "model." + model->label(); });
+    ASSERT_NE(row, report.formulas.end()) << model->label();
+    EXPECT_TRUE(std::isfinite(row->tolerance) && row->tolerance <= 1e-12) << model->label();
+    EXPECT_GE(row->cases, 300u) << model->label();
+  }
 }
 
 // The bookkeeping itself must be able to fail.
