@@ -4,7 +4,7 @@
 // 2-vs-1-thread scaling, wall clock and CPU time, and the leaks the full tracer saw.
 //
 // The bare loop is deliberately minimal: a plain robust Embree scene without the tracer's
-// intersection filter, self-intersection avoided by tnear = 1e-4·scale (which is *not* leak-proof
+// intersection filter, self-intersection avoided by tnear = kBareTnearRelative·scale (which is *not* leak-proof
 // in narrow valleys; it is a speed reference, not a tracer), Embree's Ng, periodic wrap-around,
 // the same stratified origins and the same per-ray V-cavity draw.
 //
@@ -74,6 +74,10 @@ class BareScene {
   RTCScene scene_;
 };
 
+// The bare loops' tnear after a bounce, × tile scale: the full tracer's back-up distance. (A
+// larger one, e.g. 1e-4, would skip whole grooves of the 32768-groove mesh, whose scale is 32768.)
+constexpr double kBareTnearRelative = 1e-6;
+
 struct Throughput {
   double paths_per_second = 0.0;  // wall clock
   double cpu_seconds = 0.0;       // process CPU time (robust when other jobs share the cores)
@@ -112,7 +116,7 @@ Throughput run_bare(const BareScene& bare, const TraceTarget& target, const glm:
   const SurfaceScene& scene = *target.scene;
   const glm::dvec3 lower = scene.lower(), upper = scene.upper();
   const glm::dvec2 period = scene.period();
-  const double epsilon = 1e-4 * scene.scale();
+  const double epsilon = kBareTnearRelative * scene.scale();
   const std::size_t strata_x = std::max<std::size_t>(1, static_cast<std::size_t>(std::sqrt(double(paths))));
   const std::size_t strata_y = paths / strata_x;
   const std::size_t block_size = 4096, blocks = (paths + block_size - 1) / block_size;
@@ -204,7 +208,7 @@ Throughput run_bare_stream(const BareScene& bare, const TraceTarget& target, con
                            int threads, std::size_t batch, bool bounce_streams) {
   const SurfaceScene& scene = *target.scene;
   const glm::dvec3 lower = scene.lower(), upper = scene.upper();
-  const double epsilon = 1e-4 * scene.scale();
+  const double epsilon = kBareTnearRelative * scene.scale();
   const std::size_t strata_x = std::max<std::size_t>(1, static_cast<std::size_t>(std::sqrt(double(paths))));
   const std::size_t strata_y = paths / strata_x;
   const std::size_t blocks = (paths + batch - 1) / batch;
