@@ -1,8 +1,11 @@
 #include "campaign/campaign.h"
 
+#include "devices/registers.h"
+
 #include "campaign/checksum.h"
 
 #include <fmt/format.h>
+#include <fmt/ranges.h>
 #include <toml++/toml.h>
 
 #include <algorithm>
@@ -216,8 +219,11 @@ Sample read_sample(const Reader& reader, const toml::table& root) {
       reader.fail(*material, fmt::format("unknown material '{}' (expected Au, Ag, Cu, Al or none)", sample.material));
   }
   sample.wavelengths_nm = {550.0};
-  if (const toml::node* wavelengths = table.get("wavelengths_nm"))
+  sample.wavelengths_line = line;
+  if (const toml::node* wavelengths = table.get("wavelengths_nm")) {
     sample.wavelengths_nm = reader.values(*wavelengths, "wavelengths_nm", kPositive);
+    sample.wavelengths_line = static_cast<int>(wavelengths->source().begin.line);
+  }
   return sample;
 }
 
@@ -377,8 +383,49 @@ Scan read_scan(const Reader& reader, const toml::node& node, std::size_t number,
     s.margin_deg = reader.optional_number(table, "margin", {0.0, 45.0, false, false}).value_or(s.margin_deg);
     scan.definition = s;
   } else if (scan.type == "merl") {
-    reader.check_keys(table, with_light({}), where);
-    scan.definition = MerlScan{read_light(reader, table, line, sample, where)};
+    reader.check_keys(table, with_light({"theta_o_bins", "phi_o_bins"}), where);
+    MerlScan s;
+    s.light = read_light(reader, table, line, sample, where);
+    const toml::node* theta_bins = table.get("theta_o_bins");
+    const toml::node* phi_bins = table.get("phi_o_bins");
+    if (theta_bins) s.theta_o_bins = int(reader.integer(*theta_bins, "theta_o_bins", 1, devices::tally::max_theta_bins));
+    if (phi_bins) s.phi_o_bins = int(reader.integer(*phi_bins, "phi_o_bins", 1, devices::tally::max_phi_bins));
+    if (s.theta_o_bins * s.phi_o_bins > devices::tally::max_cells)
+      reader.fail(theta_bins ? *theta_bins : phi_bins ? *phi_bins : node,
+                  fmt::format("theta_o_bins x phi_o_bins = {} x {} = {} cells, more than the instrument's tally "
+                              "block holds ({})",
+                              s.theta_o_bins, s.phi_o_bins, s.theta_o_bins * s.phi_o_bins, devices::tally::max_cells));
+    const auto single_value = [&](const char* key, const std::vector<double>& values, bool zero) {
+      if (values.size() == 1 && (!zero || values.front() == 0.0)) return;
+      reader.fail(*table.get(key), fmt::format("'{}' of a merl scan must be {}: the MERL table is built with the light "
+                                               "at phi = 0, one tally per theta_i",
+                                               key, zero ? "0" : "a single value"));
+    };
+    if (table.get("phi_i")) single_value("phi_i", s.light.phi_i_deg, true);
+    if (table.get("sample_rotation")) single_value("sample_rotation", s.light.sample_rotation_deg, false);
+    std::vector<double> sorted = s.light.theta_i_deg;
+    std::sort(sorted.begin(), sorted.end());
+    if (std::adjacent_find(sorted.begin(), sorted.end()) != sorted.end())
+      reader.fail(*table.get("theta_i"), "'theta_i' of a merl scan lists a value twice (one tally per theta_i)");
+    // Wavelengths → channels: where the list was written (the scan's key or the sample's).
+    const toml::node* wavelength_node = table.get("wavelength_nm");
+    const int wavelength_line = wavelength_node ? int(wavelength_node->source().begin.line) : sample.wavelengths_line;
+    std::vector<double> wavelengths = s.light.wavelengths_nm;
+    const bool grey = wavelengths.size() == 1 || sample.material == "none";
+    if (grey) {
+      s.channel_wavelengths_nm = {wavelengths.front(), wavelengths.front(), wavelengths.front()};
+    } else if (wavelengths.size() == 3) {
+      std::sort(wavelengths.begin(), wavelengths.end(), std::greater<>());  // the longest is red
+      if (wavelengths[0] == wavelengths[1] || wavelengths[1] == wavelengths[2])
+        reader.fail(wavelength_line, "a merl scan's three wavelengths (R, G, B) must differ");
+      s.channel_wavelengths_nm = {wavelengths[0], wavelengths[1], wavelengths[2]};
+    } else {
+      reader.fail(wavelength_line,
+                  fmt::format("a merl scan needs 3 wavelengths (R, G, B, the longest red) or 1 (grey), got {} ({}); "
+                              "scan '{}' at line {}",
+                              wavelengths.size(), fmt::join(wavelengths, ", "), scan.name, line));
+    }
+    scan.definition = s;
   } else {
     reader.fail(type_node, fmt::format("unknown scan type '{}' (expected grid, list, in-plane, hemisphere, retro "
                                        "or merl)",
@@ -425,8 +472,12 @@ Campaign parse_campaign(const std::string& text, const std::filesystem::path& fi
   auto array = scans->as_array();
   if (!array) reader.fail(*scans, fmt::format("'scan' must be an array of tables ([[scan]]), got {}", type_name(*scans)));
   if (array->empty()) reader.fail(*scans, "'scan' is empty: nothing to measure");
-  for (const toml::node& node : *array)
+  for (const toml::node& node : *array) {
     campaign.scans.push_back(read_scan(reader, node, campaign.scans.size() + 1, campaign.sample, campaign.rays_per_point));
+    if (campaign.scans.back().type == "merl" &&
+        std::count_if(campaign.scans.begin(), campaign.scans.end(), [](const Scan& s) { return s.type == "merl"; }) > 1)
+      reader.fail(node, "a campaign has at most one merl scan (it makes the one merl.binary)");
+  }
   return campaign;
 }
 

@@ -7,6 +7,7 @@
 // angles are those of the instrument's arms, the sample turned by `sample_rotation` about z.
 #include <nlohmann/json.hpp>
 
+#include <array>
 #include <cstdint>
 #include <filesystem>
 #include <optional>
@@ -28,7 +29,7 @@ struct Sample {
   std::string spec;      // SPEC of geometry/microsurface.h; a mesh path is made absolute on load
   std::string material;  // "Au", "Ag", "Cu", "Al" (configs/materials) or "none" (Fresnel factor 1)
   std::vector<double> wavelengths_nm;  // default wavelengths of every scan
-  int spec_line = 0, material_line = 0;  // where they were written, for errors found later
+  int spec_line = 0, material_line = 0, wavelengths_line = 0;  // where they were written, for errors found later
 };
 
 struct InstrumentProfile {
@@ -92,10 +93,16 @@ struct RetroScan {
   double margin_deg = 0.5;
 };
 
-// `merl`: per light position, one hemispherical tally (the detector is the whole hemisphere);
-// a θi sweep of these fills a MERL table (campaign/merl.h).
+// `merl`: per light position, one hemispherical tally (the detector is the whole hemisphere,
+// theta_o_bins × phi_o_bins, MEASURE_HEMISPHERE of devices/REGISTERS.md); a θi sweep of these
+// fills a MERL table (campaign/merl.h). The light stays at φi = 0 (the table's convention) and the
+// sample rotation is one value. Channels: three wavelengths are R, G, B, longest first; one
+// wavelength, or a sample without material (F = 1), is grey (the first wavelength in all three).
 struct MerlScan {
   LightPositions light;
+  int theta_o_bins = 45;  // 2° bins
+  int phi_o_bins = 90;    // 4° bins
+  std::array<double, 3> channel_wavelengths_nm{};  // R, G, B
 };
 
 struct Scan {

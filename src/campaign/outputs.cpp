@@ -5,7 +5,9 @@
 
 #include <fmt/format.h>
 
+#include <algorithm>
 #include <chrono>
+#include <memory>
 #include <cmath>
 #include <fstream>
 #include <set>
@@ -61,7 +63,95 @@ bool scan_is(const Campaign& campaign, const PlannedPoint& point, const char* ty
   return campaign.scans[point.scan].type == type;
 }
 
+// A θ-φ heat map: rows θ, columns φ (row-major values, NaN: not measured), cells ± half steps.
+struct HemisphereMap {
+  std::vector<double> theta_deg, phi_deg;
+  std::vector<double> brdf;  // theta_deg.size() × phi_deg.size()
+  double theta_half_step_deg = 0, phi_half_step_deg = 0, theta_max_deg = 90;
+};
+
+// Writes STEM.dat and STEM.gp (log colour scale, light and specular directions marked) and
+// returns the script's name.
+std::string write_hemisphere_map(const std::filesystem::path& directory, const std::string& stem,
+                                 const LightPosition& light, const HemisphereMap& map) {
+  std::string map_data = fmt::format("# {}\n# phi_r_deg theta_r_deg brdf_per_sr (NaN: not measured)\n", light_label(light));
+  for (std::size_t t = 0; t < map.theta_deg.size(); ++t) {
+    for (std::size_t p = 0; p < map.phi_deg.size(); ++p) {
+      const double v = map.brdf[t * map.phi_deg.size() + p];
+      map_data += fmt::format("{} {} {}\n", map.phi_deg[p], map.theta_deg[t], std::isfinite(v) ? fmt::format("{}", v) : "NaN");
+    }
+    map_data += "\n";
+  }
+  write_text(directory / (stem + ".dat"), map_data);
+  write_text(directory / (stem + ".gp"),
+             std::string(io::kGnuplotPngTerminal) + fmt::format("set output \"{}.png\"\n", stem) +
+                 fmt::format("set title {}\n", gnuplot_quote("Hemisphere BRDF — " + light_label(light))) +
+                 "set xlabel \"φ_r (deg)\"\nset ylabel \"θ_r (deg)\"\n"
+                 "set cblabel \"BRDF (1/sr)\"\nset logscale cb\nset format cb \"10^{%L}\"\n"
+                 "set palette defined (0 \"#000004\", 1 \"#3b0f70\", 2 \"#8c2981\", 3 \"#de4968\", 4 \"#fe9f6d\", "
+                 "5 \"#fcfdbf\")\n" +
+                 fmt::format("set xrange [{}:{}]\nset yrange [{}:{}]\nset xtics 45\nset ytics 15\n", -map.phi_half_step_deg,
+                             360.0 - map.phi_half_step_deg, -map.theta_half_step_deg,
+                             map.theta_max_deg + map.theta_half_step_deg) +
+                 fmt::format("set label 1 \"light\" at {},{} point pointtype 6 pointsize 2 lc rgb \"#00c000\" "
+                             "offset 1,1 front tc rgb \"#00c000\"\n",
+                             light.phi_i_deg, light.theta_i_deg) +
+                 fmt::format("set label 2 \"specular\" at {},{} point pointtype 2 pointsize 2 lc rgb \"#00a0ff\" "
+                             "offset 1,1 front tc rgb \"#00a0ff\"\n",
+                             std::fmod(light.phi_i_deg + 180.0, 360.0), light.theta_i_deg) +
+                 fmt::format("plot \"{}.dat\" using 1:2:3 with image notitle\n", stem));
+  return stem + ".gp";
+}
+
+// The journaled hemispherical tally of a finished merl point, or nullptr.
+const nlohmann::json* hemisphere_tally_of(const PlannedPoint& point, const std::map<std::size_t, PointResult>& results) {
+  if (point.skip_reason || !point.hemispherical) return nullptr;
+  const auto it = results.find(point.index);
+  if (it == results.end() || it->second.status != "ok") return nullptr;
+  const nlohmann::json& extra = it->second.extra;
+  if (!extra.is_object() || !extra.contains("hemisphere")) return nullptr;
+  return &extra["hemisphere"];
+}
+
 }  // namespace
+
+std::optional<merl::MerlTable> merl_table_from_results(const Campaign& campaign, const Plan& plan,
+                                                      const std::map<std::size_t, PointResult>& results) {
+  const auto scan_it = std::find_if(campaign.scans.begin(), campaign.scans.end(), [](const Scan& s) { return s.type == "merl"; });
+  if (scan_it == campaign.scans.end()) return std::nullopt;
+  const std::size_t scan_index = std::size_t(scan_it - campaign.scans.begin());
+  const MerlScan& scan = std::get<MerlScan>(scan_it->definition);
+  // One TabulatedIsotropicBrdf per distinct channel wavelength (grey: one object for all three).
+  std::map<double, std::unique_ptr<merl::TabulatedIsotropicBrdf>> channels;
+  for (double wavelength : scan.channel_wavelengths_nm) {
+    if (channels.count(wavelength)) continue;
+    std::map<double, const nlohmann::json*> by_theta_i;
+    for (const PlannedPoint& point : plan.points)
+      if (point.scan == scan_index && point.geometry.wavelength_nm == wavelength)
+        if (const nlohmann::json* tally = hemisphere_tally_of(point, results)) by_theta_i[point.geometry.theta_i_deg] = tally;
+    if (by_theta_i.empty()) return std::nullopt;
+    std::vector<double> nodes;
+    for (const auto& [theta_i, tally] : by_theta_i) nodes.push_back(theta_i);
+    auto brdf = std::make_unique<merl::TabulatedIsotropicBrdf>(nodes, scan.theta_o_bins, scan.phi_o_bins);
+    std::size_t node = 0;
+    for (const auto& [theta_i, tally] : by_theta_i) {
+      const nlohmann::json& values = (*tally)["brdf"];
+      if ((*tally)["theta_bins"] != scan.theta_o_bins || (*tally)["phi_bins"] != scan.phi_o_bins ||
+          values.size() != std::size_t(scan.theta_o_bins) * std::size_t(scan.phi_o_bins))
+        throw std::runtime_error(fmt::format("journal: the tally at theta_i = {} deg, {} nm is not {} x {} bins", theta_i,
+                                             wavelength, scan.theta_o_bins, scan.phi_o_bins));
+      for (int t = 0; t < scan.theta_o_bins; ++t)
+        for (int p = 0; p < scan.phi_o_bins; ++p) {
+          const nlohmann::json& v = values[std::size_t(t) * std::size_t(scan.phi_o_bins) + std::size_t(p)];
+          brdf->at(node, t, p) = v.is_number() ? v.get<double>() : std::nan("");
+        }
+      ++node;
+    }
+    channels[wavelength] = std::move(brdf);
+  }
+  const auto& w = scan.channel_wavelengths_nm;
+  return merl::merl_from_tallies(*channels.at(w[0]), *channels.at(w[1]), *channels.at(w[2]));
+}
 
 const std::vector<std::string>& results_csv_columns() {
   static const std::vector<std::string> columns{
@@ -272,36 +362,39 @@ PlotReport write_plots(const std::filesystem::path& directory, const Plan& plan,
     }
     std::set<double> thetas{0.0};
     for (auto& [key, v] : value) thetas.insert(key.first);
-    std::string map_data = fmt::format("# {}\n# phi_r_deg theta_r_deg brdf_per_sr (NaN: not measured)\n", light_label(light));
-    for (double theta : thetas) {
+    HemisphereMap map;
+    map.theta_deg.assign(thetas.begin(), thetas.end());
+    map.phi_deg.assign(phis.begin(), phis.end());
+    for (double theta : thetas)
       for (double phi : phis) {
         const auto it = value.find({theta, phi});
-        const double v = theta == 0.0 ? normal_value : (it == value.end() ? std::nan("") : it->second);
-        map_data += fmt::format("{} {} {}\n", phi, theta, std::isfinite(v) ? fmt::format("{}", v) : "NaN");
+        map.brdf.push_back(theta == 0.0 ? normal_value : (it == value.end() ? std::nan("") : it->second));
       }
-      map_data += "\n";
+    map.theta_half_step_deg = scan.theta_r_step_deg / 2.0;
+    map.phi_half_step_deg = scan.phi_r_step_deg / 2.0;
+    map.theta_max_deg = scan.theta_r_max_deg;
+    scripts.push_back(write_hemisphere_map(directory, "hemisphere_" + light_file_stem(light), light, map));
+    report.pngs.push_back(directory / ("hemisphere_" + light_file_stem(light) + ".png"));
+  }
+  // The merl scan's tallies: one map per light position, the tally's bins at their centres.
+  for (const LightPosition& light : plan.light_positions) {
+    for (std::size_t index : light.points) {
+      const PlannedPoint& point = plan.points[index];
+      if (!scan_is(campaign, point, "merl")) continue;
+      const nlohmann::json* tally = hemisphere_tally_of(point, results);
+      if (!tally) continue;
+      HemisphereMap map;
+      const int theta_bins = (*tally)["theta_bins"].get<int>(), phi_bins = (*tally)["phi_bins"].get<int>();
+      for (int t = 0; t < theta_bins; ++t) map.theta_deg.push_back((t + 0.5) * 90.0 / theta_bins);
+      for (int p = 0; p < phi_bins; ++p) map.phi_deg.push_back((p + 0.5) * 360.0 / phi_bins);
+      for (const auto& v : (*tally)["brdf"]) map.brdf.push_back(v.is_number() && v.get<double>() > 0.0 ? v.get<double>() : std::nan(""));
+      map.theta_half_step_deg = 45.0 / theta_bins;
+      map.phi_half_step_deg = 180.0 / phi_bins;
+      map.theta_max_deg = map.theta_deg.back();
+      const std::string stem = "merl_hemisphere_" + light_file_stem(light);
+      scripts.push_back(write_hemisphere_map(directory, stem, light, map));
+      report.pngs.push_back(directory / (stem + ".png"));
     }
-    const std::string stem = "hemisphere_" + light_file_stem(light);
-    write_text(directory / (stem + ".dat"), map_data);
-    const double half_theta = scan.theta_r_step_deg / 2.0, half_phi = scan.phi_r_step_deg / 2.0;
-    write_text(directory / (stem + ".gp"),
-               std::string(io::kGnuplotPngTerminal) + fmt::format("set output \"{}.png\"\n", stem) +
-                   fmt::format("set title {}\n", gnuplot_quote("Hemisphere BRDF — " + light_label(light))) +
-                   "set xlabel \"φ_r (deg)\"\nset ylabel \"θ_r (deg)\"\n"
-                   "set cblabel \"BRDF (1/sr)\"\nset logscale cb\nset format cb \"10^{%L}\"\n"
-                   "set palette defined (0 \"#000004\", 1 \"#3b0f70\", 2 \"#8c2981\", 3 \"#de4968\", 4 \"#fe9f6d\", "
-                   "5 \"#fcfdbf\")\n" +
-                   fmt::format("set xrange [{}:{}]\nset yrange [{}:{}]\nset xtics 45\nset ytics 15\n", -half_phi,
-                               360.0 - half_phi, -half_theta, scan.theta_r_max_deg + half_theta) +
-                   fmt::format("set label 1 \"light\" at {},{} point pointtype 6 pointsize 2 lc rgb \"#00c000\" "
-                               "offset 1,1 front tc rgb \"#00c000\"\n",
-                               light.phi_i_deg, light.theta_i_deg) +
-                   fmt::format("set label 2 \"specular\" at {},{} point pointtype 2 pointsize 2 lc rgb \"#00a0ff\" "
-                               "offset 1,1 front tc rgb \"#00a0ff\"\n",
-                               std::fmod(light.phi_i_deg + 180.0, 360.0), light.theta_i_deg) +
-                   fmt::format("plot \"{}.dat\" using 1:2:3 with image notitle\n", stem));
-    scripts.push_back(stem + ".gp");
-    report.pngs.push_back(directory / (stem + ".png"));
   }
 
   for (const std::string& script : scripts) {
@@ -326,6 +419,11 @@ OutputReport write_outputs(const std::filesystem::path& directory, const Campaig
   write_file_atomically(report.results_csv, results_csv(plan, journal.results));
   write_file_atomically(report.run_record, run_record(campaign, plan, journal, outcome));
   report.plots = write_plots(directory / "plots", plan, campaign, journal.results);
+  if (const std::optional<merl::MerlTable> table = merl_table_from_results(campaign, plan, journal.results)) {
+    report.merl_binary = directory / "merl.binary";
+    table->write(report.merl_binary);  // atomically (io::write_file_atomically)
+    report.merl_measured_cells = table->measured_count();
+  }
   return report;
 }
 

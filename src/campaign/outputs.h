@@ -4,12 +4,15 @@
 //   results.csv     one row per planned point that is finished or skipped (columns: README.md)
 //   run.jsonl       the run record as Bluesky event-model documents, one ["name", {...}] per line
 //   plots/          in-plane and hemisphere PNGs, with their .dat data and .gp gnuplot scripts
+//   merl.binary     with a `merl` scan: the MERL table filled from its journaled hemispherical tallies
 #include "campaign/campaign.h"
 #include "campaign/journal.h"
+#include "campaign/merl.h"
 #include "campaign/plan.h"
 
 #include <filesystem>
 #include <map>
+#include <optional>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -41,18 +44,28 @@ struct PlotReport {
   std::vector<std::string> warnings;
 };
 
+// The MERL table of the campaign's `merl` scan from the journaled hemispherical tallies: per channel
+// (MerlScan::channel_wavelengths_nm: R, G, B, or one wavelength thrice for grey) a
+// TabulatedIsotropicBrdf over the θi of its finished points, then merl_from_tallies. Nothing when
+// the campaign has no merl scan or a channel has no finished tally yet.
+std::optional<merl::MerlTable> merl_table_from_results(const Campaign& campaign, const Plan& plan,
+                                                      const std::map<std::size_t, PointResult>& results);
+
 // The in-plane plot (BRDF against signed θr, one curve with error bars per light position of the
 // in-plane scans, log y; signed θr < 0 is the specular side) and one hemisphere map per light
-// position of the hemisphere scans, into `directory` (created). Runs `gnuplot` as a child process.
+// position of the hemisphere and merl scans (a merl map shows its tally's bins), into `directory`
+// (created). Runs `gnuplot` as a child process.
 PlotReport write_plots(const std::filesystem::path& directory, const Plan& plan, const Campaign& campaign,
                        const std::map<std::size_t, PointResult>& results);
 
 struct OutputReport {
   std::filesystem::path results_csv, run_record;
   PlotReport plots;
+  std::filesystem::path merl_binary;    // empty: not written
+  std::size_t merl_measured_cells = 0;  // of merl::kCellCount
 };
 
-// results.csv and run.jsonl (atomically) and plots/ in `directory`.
+// results.csv and run.jsonl (atomically), plots/ and merl.binary (atomically) in `directory`.
 OutputReport write_outputs(const std::filesystem::path& directory, const Campaign& campaign, const Plan& plan,
                            const JournalContents& journal, const RunOutcome& outcome);
 

@@ -41,6 +41,8 @@ devices::InstrumentConfig embedded_config(const Campaign& campaign, const std::s
   config.guard_min_separation_deg = campaign.instrument.guard_angle_deg;
   config.time_scale = campaign.instrument.time_scale;
   config.aperture_half_angle_deg = campaign.instrument.detector_aperture_deg;
+  config.beam_divergence_half_angle_deg = campaign.instrument.beam_divergence_deg;
+  config.beam_spot_diameter_mm = campaign.instrument.beam_spot_diameter_mm;  // mm = the tracer's sample units
   config.modbus.bind_address = "127.0.0.1";
   config.modbus.port = 0;  // a free port
   return config;
@@ -64,10 +66,6 @@ class EmbeddedInstrument {
 constexpr auto kMoveTimeout = 600s;
 constexpr auto kMeasureTimeout = 3600s;
 
-devices::Pose pose_of(const Geometry& g) {
-  return {g.theta_i_deg, g.phi_i_deg, g.theta_r_deg, g.phi_r_deg, g.sample_rotation_deg};
-}
-
 // Runs `exchange`, reconnecting after a lost link up to `retries` times.
 template <class Exchange>
 void with_reconnect(devices::InstrumentClient& client, const RunOptions& options, const Exchange& exchange) {
@@ -87,6 +85,61 @@ void with_reconnect(devices::InstrumentClient& client, const RunOptions& options
       }
     }
   }
+}
+
+devices::Pose pose_of(const Geometry& g) {
+  return {g.theta_i_deg, g.phi_i_deg, g.theta_r_deg, g.phi_r_deg, g.sample_rotation_deg};
+}
+
+// A hemispherical exposure does not use the detector arm: it stays where it is unless the light's
+// new position would come within the guard of it; then it parks 60° from the light, opposite it
+// (θ = θi + 60° folded into [0, 90), φ = φi + 180°: at least 60° away).
+devices::Pose hemispherical_pose(const Geometry& g, const devices::InstrumentStatus& status, double guard_deg) {
+  devices::Pose pose = pose_of(g);
+  pose.detector_theta_deg = status.actual_deg[devices::detector_theta];
+  pose.detector_phi_deg = status.actual_deg[devices::detector_phi];
+  const double separation = devices::Instrument::separation_deg(g.theta_i_deg, g.phi_i_deg, pose.detector_theta_deg,
+                                                                pose.detector_phi_deg);
+  if (separation >= guard_deg + 1.0) return pose;
+  pose.detector_theta_deg = g.theta_i_deg + 60.0 < 85.0 ? g.theta_i_deg + 60.0 : 60.0;
+  pose.detector_phi_deg = std::fmod(g.phi_i_deg + 180.0, 360.0);
+  return pose;
+}
+
+// f32 register values as journal numbers: 9 significant digits read back as the same float, in
+// about half the text of a double's shortest form.
+nlohmann::json f32_list(const std::vector<double>& values) {
+  nlohmann::json list = nlohmann::json::array();
+  for (double v : values) list.push_back(std::isfinite(v) ? nlohmann::json(std::stod(fmt::format("{:.9g}", v))) : nlohmann::json(nullptr));
+  return list;
+}
+
+// One hemispherical point: light in position, MEASURE_HEMISPHERE, the tally block read in chunks;
+// the tally goes into the journal record (PointResult::extra["hemisphere"]).
+void measure_hemispherical_point(devices::InstrumentClient& client, const RunOptions& options, const Campaign& campaign,
+                                 const PlannedPoint& point, const LightPosition& light, PointResult& result) {
+  const MerlScan& scan = std::get<MerlScan>(campaign.scans[point.scan].definition);
+  devices::HemisphereGrid grid;
+  with_reconnect(client, options, [&] {
+    client.move_to(hemispherical_pose(point.geometry, client.read_status(), campaign.instrument.guard_angle_deg),
+                   kMoveTimeout);
+    client.configure_detector({point.geometry.wavelength_nm, static_cast<std::uint32_t>(point.rays),
+                               campaign.instrument.detector_aperture_deg, light.seed});
+    grid = client.measure_hemisphere(scan.theta_o_bins, scan.phi_o_bins, kMeasureTimeout);
+  });
+  const devices::MeasurementResult& summary = grid.status.result;
+  result.brdf = summary.brdf;  // ρ/π
+  result.brdf_stderr = summary.brdf_stderr;
+  result.cosine_corrected_brdf = summary.cosine_corrected_brdf;
+  result.single_bounce_brdf = summary.single_bounce_brdf;
+  result.multiple_bounce_brdf = summary.multiple_bounce_brdf;
+  result.solid_angle_sr = summary.solid_angle_sr;
+  result.extra = {{"hemisphere",
+                   {{"theta_bins", grid.theta_bins},
+                    {"phi_bins", grid.phi_bins},
+                    {"reflectance", summary.detector_signal},
+                    {"brdf", f32_list(grid.brdf)},
+                    {"brdf_stderr", f32_list(grid.brdf_stderr)}}}};
 }
 
 // The reference standard: a Lambertian tile of albedo 0.99 on its own embedded stage.
@@ -213,10 +266,10 @@ RunSummary run_campaign(const Campaign& campaign, const RunOptions& options) {
       PointResult result;
       result.index = index;
       result.rays = point.rays;
-      if (point.hemispherical) {
-        result.status = "failed:hemispherical exposures are not available over Modbus yet";
-      } else {
-        try {
+      try {
+        if (point.hemispherical) {
+          measure_hemispherical_point(client, options, campaign, point, *light, result);
+        } else {
           devices::InstrumentStatus status;
           with_reconnect(client, options, [&] {
             client.move_to(pose_of(point.geometry), kMoveTimeout);
@@ -230,13 +283,13 @@ RunSummary run_campaign(const Campaign& campaign, const RunOptions& options) {
           result.single_bounce_brdf = status.result.single_bounce_brdf;
           result.multiple_bounce_brdf = status.result.multiple_bounce_brdf;
           result.solid_angle_sr = status.result.solid_angle_sr;
-        } catch (const devices::MeasurementFailed& e) {
-          result.status = std::string("failed:") + e.what();
-          client.reset_alarm();
-        } catch (const devices::ModbusError& e) {  // the instrument refused the point (e.g. its guard)
-          result.status = std::string("failed:") + e.what();
-          client.reset_alarm();
         }
+      } catch (const devices::MeasurementFailed& e) {
+        result.status = std::string("failed:") + e.what();
+        client.reset_alarm();
+      } catch (const devices::ModbusError& e) {  // the instrument refused the point (e.g. its guard)
+        result.status = std::string("failed:") + e.what();
+        client.reset_alarm();
       }
       result.time_unix_s = now_unix_s();
       journal->append(result);  // durable before the next point starts
@@ -259,6 +312,8 @@ RunSummary run_campaign(const Campaign& campaign, const RunOptions& options) {
   const JournalContents written = load_journal(journal_path);
   const OutputReport report = write_outputs(summary.output_directory, campaign, plan, written, outcome);
   summary.plots = report.plots.pngs;
+  summary.merl_binary = report.merl_binary;
+  summary.merl_measured_cells = report.merl_measured_cells;
   for (const auto& warning : report.plots.warnings) summary.warnings.push_back(warning);
   summary.exit_status = outcome.exit_status;
   summary.reason = outcome.reason;

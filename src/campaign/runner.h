@@ -4,7 +4,8 @@
 //   plan (all input checked before anything moves) → journal (new, or --resume) → reference step
 //   → HOME → for each light position, for each detector position not yet done:
 //        MOVE, wait in position, MEASURE, wait for the result, read it, make it durable
-//   → results.csv, run.jsonl, plots.
+//        (a hemispherical `merl` point: MOVE the light, MEASURE_HEMISPHERE, read the tally block)
+//   → results.csv, run.jsonl, plots, merl.binary.
 //
 // The instrument is either embedded (started in-process on a free loopback port and driven over
 // real Modbus TCP, the same code path as a remote one) or remote (`connect` = HOST:PORT of
@@ -46,6 +47,8 @@ struct RunSummary {
   std::string reason;
   std::vector<std::filesystem::path> plots;
   std::vector<std::string> warnings;
+  std::filesystem::path merl_binary;    // written when the campaign has a merl scan (empty otherwise)
+  std::size_t merl_measured_cells = 0;  // of merl::kCellCount (1,458,000)
 };
 
 // Checks what the plan cannot: the sample SPEC builds, the material exists and covers every

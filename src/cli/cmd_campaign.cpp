@@ -1,4 +1,5 @@
 // gonio campaign FILE / gonio quickstart: run a measurement campaign against the instrument.
+#include "campaign/merl.h"
 #include "campaign/runner.h"
 #include "cli/command.h"
 #include "devices/axis.h"
@@ -93,6 +94,10 @@ int run(const CampaignOptions& o) {
   const auto& dir = summary.output_directory;
   std::cout << "results: " << (dir / "results.csv").string() << "\nrun record: " << (dir / "run.jsonl").string() << "\n";
   for (const auto& png : summary.plots) std::cout << "plot: " << png.string() << "\n";
+  if (!summary.merl_binary.empty())
+    std::cout << fmt::format("MERL table: {} ({} of {} cells measured, {:.1f}%)\n", summary.merl_binary.string(),
+                             summary.merl_measured_cells, gonio::campaign::merl::kCellCount,
+                             100.0 * double(summary.merl_measured_cells) / double(gonio::campaign::merl::kCellCount));
   if (summary.exit_status == "success") return 0;
   return summary.exit_status == "abort" ? 130 : 1;
 }
