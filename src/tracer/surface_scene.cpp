@@ -154,7 +154,8 @@ glm::dvec3 SurfaceScene::point_on_triangle(std::uint32_t triangle, double u, dou
     v /= sum;
   }
   const TriangleRecord& record = records_[triangle];
-  return record.p0 + u * record.e1 + v * record.e2;
+  const glm::dvec3 p0 = record.corner(0);
+  return p0 + u * (record.corner(1) - p0) + v * (record.corner(2) - p0);
 }
 
 void SurfaceScene::prepare_tracing_records() {
@@ -165,14 +166,16 @@ void SurfaceScene::prepare_tracing_records() {
     const auto& c = triangles_[triangle];
     TriangleRecord& record = records_[triangle];
     record.normal = normals_[triangle];
-    record.plane_offset = plane_offsets_[triangle];
-    record.p0 = points_[c[0]];
-    record.e1 = points_[c[1]] - points_[c[0]];
-    record.e2 = points_[c[2]] - points_[c[0]];
-    const double twice_area = glm::length(glm::cross(record.e1, record.e2));
+    for (int k = 0; k < 3; ++k) record.corners[k] = glm::vec3(points_[c[k]]);  // exact: float vertices
+    const double twice_area = glm::length(glm::cross(points_[c[1]] - points_[c[0]], points_[c[2]] - points_[c[0]]));
+    double min_height = std::numeric_limits<double>::infinity();
     for (int k = 0; k < 3; ++k) {
       const double edge = glm::length(points_[c[(k + 2) % 3]] - points_[c[(k + 1) % 3]]);
-      record.heights[k] = edge > 0.0 ? twice_area / edge : 0.0;
+      min_height = std::min(min_height, edge > 0.0 ? twice_area / edge : 0.0);
+    }
+    // Rounded down, so distance_to_border stays a lower bound.
+    record.min_height = std::nextafter(static_cast<float>(min_height), 0.0f);
+    for (int k = 0; k < 3; ++k) {
       at_vertex[c[k]].push_back(triangle);
     }
   }
@@ -213,8 +216,9 @@ SurfaceScene::NeighbourHit SurfaceScene::nearest_concave_neighbour_hit(std::uint
     const double t = std::max(distance, 0.0) / approach;
     if (!(t < nearest.t)) continue;
     // Barycentric coordinates of the plane hit q (Embree's convention), in the plane's normal.
-    const glm::dvec3 &e1 = record.e1, &e2 = record.e2, &n = record.normal;
-    const glm::dvec3 w = p + t * d - record.p0;
+    const glm::dvec3 p0 = record.corner(0), e1 = record.corner(1) - p0, e2 = record.corner(2) - p0;
+    const glm::dvec3& n = record.normal;
+    const glm::dvec3 w = p + t * d - p0;
     const double twice_area = glm::dot(glm::cross(e1, e2), n);
     const double u = glm::dot(glm::cross(w, e2), n) / twice_area;
     const double v = glm::dot(glm::cross(e1, w), n) / twice_area;
