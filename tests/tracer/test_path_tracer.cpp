@@ -200,6 +200,25 @@ TEST(FlatFacet, ReproducesFresnelReflectance) {
   }
 }
 
+// The tracer's real-arithmetic Fresnel (per-index constants, sums of squares) is the complex form
+// of optics::fresnel_conductor to rounding, for metals, dielectrics, strong and weak absorption,
+// at every incidence; a lossless index below 1 (total internal reflection) takes the complex form.
+TEST(FlatFacet, TracerFresnelMatchesTheComplexFormAtEveryIncidence) {
+  Fixture f(profile_tile({0.0, 1.0}, {0.0, 0.0}));
+  const std::vector<std::complex<double>> indices = {
+      {0.43, 2.455}, {0.05, 4.0}, {1.5, 0.0}, {2.5, 0.01}, {1.0001, 0.0}, {0.7, 0.0}, {15.0, 10.0}, {0.2, 0.3}};
+  for (double theta = 0.0; theta < 90.0; theta += 7.3) {
+    auto settings = settings_at(theta, 0.0, 64);
+    settings.eta = indices;
+    const auto result = trace(f.target, settings);
+    const double cos_theta = std::cos(radians_from_degrees(theta));
+    for (std::size_t w = 0; w < indices.size(); ++w) {
+      EXPECT_NEAR(result.energy.escaped[w], optics::fresnel_conductor(cos_theta, indices[w]).R, 2e-14)
+          << "theta " << theta << " eta " << indices[w];
+    }
+  }
+}
+
 // escaped + absorbed + truncated = 1 with a material and a depth cap that truncates.
 TEST(EnergyIdentity, HoldsWithAMaterialAndALowDepthCap) {
   Fixture f(vgroove_tile(85.0));
