@@ -107,6 +107,7 @@ MeasurementTable read_results_csv(const std::filesystem::path& file, const std::
     const std::string& status = fields[column_of.at("status")];
     if (status != "ok") {
       (status.rfind("skipped", 0) == 0 ? table.skipped_rows : table.failed_rows) += 1;
+      table.status_counts[status] += 1;
       continue;
     }
     auto number = [&](const std::string& column) {

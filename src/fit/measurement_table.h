@@ -13,6 +13,7 @@
 
 #include <cstddef>
 #include <filesystem>
+#include <map>
 #include <string>
 #include <vector>
 
@@ -34,6 +35,7 @@ struct MeasurementTable {
   std::vector<MeasuredPoint> points;
   std::size_t skipped_rows = 0;  // status "skipped:..." (the guard refused the point)
   std::size_t failed_rows = 0;   // status "failed:..." (or any status other than ok/skipped)
+  std::map<std::string, std::size_t> status_counts;  // every status text that is not ok → rows
 };
 
 // The quantities a table can be read for.
