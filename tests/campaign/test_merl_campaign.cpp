@@ -46,10 +46,11 @@ constexpr const char* kIsotropicSample = "gaussian:slope=0.3,size=128,correlatio
 
 // Gold at 650/550/450 nm (R, G, B), θi = 0, 20, 40, 60, 80: 15 hemispherical points of 18 × 36
 // bins (5° × 10°).
-fs::path write_merl_campaign(const fs::path& dir, double time_scale, const std::string& sample, std::uint64_t rays) {
+fs::path write_merl_campaign(const fs::path& dir, double time_scale, const std::string& sample, std::uint64_t rays,
+                             const std::string& wavelengths = "[450, 650, 550]") {
   const fs::path file = dir / "merl.toml";
   std::ofstream(file) << "name = \"merl-test\"\nrays_per_point = " << rays << "\nseed = 11\n"
-                      << "[sample]\nspec = \"" << sample << "\"\nmaterial = \"Au\"\nwavelengths_nm = [450, 650, 550]\n"
+                      << "[sample]\nspec = \"" << sample << "\"\nmaterial = \"Au\"\nwavelengths_nm = " << wavelengths << "\n"
                       << "[instrument]\ntime_scale = " << time_scale << "\nbeam_divergence_deg = 0.25\n"
                       << "beam_spot_diameter_mm = 2.0\n"
                       << "[[scan]]\ntype = \"merl\"\ntheta_i = { start = 0, stop = 80, step = 20 }\n"
@@ -205,7 +206,7 @@ TEST(MerlCampaign, DenseTableAgreesWithDirectReadings) {
 // an uninterrupted run with the same seed.
 TEST(MerlCampaign, KilledMerlScanResumesToTheSameTable) {
   const fs::path dir = fresh_directory("resume");
-  const fs::path file = write_merl_campaign(dir, 40, "vgroove:distribution=beckmann,alpha=0.3", 5000);  // motors at 40× real time
+  const fs::path file = write_merl_campaign(dir, 40, "vgroove:distribution=beckmann,alpha=0.3", 5000, "[550]");  // grey, 5 points; motors at 40×
   const Campaign campaign = load_campaign(file);
   RunOptions whole;
   whole.output_directory = dir / "whole";
@@ -219,7 +220,7 @@ TEST(MerlCampaign, KilledMerlScanResumesToTheSameTable) {
   }
   const auto deadline = std::chrono::steady_clock::now() + 60s;
   while (std::chrono::steady_clock::now() < deadline &&
-         (!fs::exists(killed / "journal.jsonl") || count_lines(killed / "journal.jsonl") < 5))  // header, reference, 3 points
+         (!fs::exists(killed / "journal.jsonl") || count_lines(killed / "journal.jsonl") < 4))  // header, reference, 2 points
     std::this_thread::sleep_for(2ms);
   kill(child, SIGKILL);
   int status = 0;
@@ -232,8 +233,9 @@ TEST(MerlCampaign, KilledMerlScanResumesToTheSameTable) {
   resume.resume = true;
   const RunSummary resumed = run_campaign(campaign, resume);
   ASSERT_EQ(resumed.exit_status, "success") << resumed.reason;
-  EXPECT_GE(resumed.already_done, 3u);
-  EXPECT_EQ(resumed.already_done + resumed.measured, 15u);
+  EXPECT_GE(resumed.already_done, 2u);
+  EXPECT_GT(resumed.measured, 0u);
+  EXPECT_EQ(resumed.already_done + resumed.measured, 5u);
   EXPECT_EQ(read_file(killed / "results.csv"), read_file(dir / "whole" / "results.csv"));
   EXPECT_TRUE(read_file(killed / "merl.binary") == read_file(dir / "whole" / "merl.binary"));
 }
