@@ -182,6 +182,13 @@ FitPlots write_fit_plots(const std::filesystem::path& directory, const FitReport
       const auto [theta_i, phi_i, rotation] = light;
       const std::string name = fmt::format("fit_in_plane_{}_theta_i_{:g}_phi_i_{:g}_rot_{:g}", stem, theta_i, phi_i, rotation);
       std::string data = "# signed_theta_r_deg value stderr (data)\n";
+      double lowest = HUGE_VAL, highest = 0;  // the y range follows the data, not a model's far tail
+      for (std::size_t k : indices)
+        if (subset.points[k].value > 0) {
+          lowest = std::min(lowest, subset.points[k].value);
+          highest = std::max(highest, subset.points[k].value);
+        }
+      if (!(highest > 0)) continue;
       for (std::size_t k : indices)
         if (subset.points[k].value > 0)
           data += fmt::format("{} {} {}\n", signed_theta_r_deg(subset.points[k]), subset.points[k].value,
@@ -213,6 +220,7 @@ FitPlots write_fit_plots(const std::filesystem::path& directory, const FitReport
                          "set xlabel \"signed θ_r (deg)   (< 0: specular side)\"\nset ylabel \"BRDF (1/sr)\"\n"
                          "set logscale y\nset format y \"10^{%L}\"\nset grid\nset xrange [-90:90]\nset xtics 15\n"
                          "set key bottom center box opaque font \",9\"\n" +
+                         fmt::format("set yrange [{}:{}]\n", lowest / 100.0, highest * 5.0) +
                          plot + "\n");
       scripts.emplace_back(name + ".gp", directory / (name + ".png"));
     }
