@@ -30,6 +30,7 @@ struct MeasureOptions {
   int max_bounces = 1000;
   std::string sampling = "sobol";
   double spot_diameter = 0.0;
+  double divergence_deg = 0.0;
   bool json = false;
 };
 
@@ -77,6 +78,7 @@ int run(const MeasureOptions& o) {
   settings.beam.theta_i_deg = o.theta_i_deg;
   settings.beam.phi_i_deg = o.phi_i_deg;
   settings.beam.spot_diameter = o.spot_diameter;
+  settings.beam.divergence_half_angle_deg = o.divergence_deg;
   settings.detectors = detector_positions(o);
   settings.aperture_half_angle_deg = o.aperture_deg;
   const FacetIndex index = resolve_facet_index(o.sample, tracer::kMaxWavelengths);
@@ -113,6 +115,13 @@ int run(const MeasureOptions& o) {
     one["replicates"] = result.replicates;
     one["fill"] = result.fill;
     one["intercepted_fraction"] = result.intercepted_fraction;
+    one["beam"] = {{"divergence_half_angle_deg", o.divergence_deg},
+                   {"divergence", o.divergence_deg > 0.0 ? "each ray's direction uniform in solid angle over the cone "
+                                                           "of that half-angle around the nominal light direction"
+                                                         : "collimated"},
+                   {"below_horizon_fraction", result.below_horizon_fraction},
+                   {"spot_diameter", o.spot_diameter}};
+    one["sobol_cavities"] = result.sobol_cavities;
     one["eta"] = index.eta_json;
     one["used"] = trace_usage_json(result.used);
     readings.push_back(one);
@@ -152,6 +161,9 @@ CommandRegistration registration{
       sub.add_option("--sampling", o->sampling, "sobol (Owen-scrambled, default) or random");
       sub.add_option("--replicates", o->replicates, "Independent replicates behind the error bar (default 16)");
       sub.add_option("--max-bounces", o->max_bounces, "Depth cap (default 1000)");
+      sub.add_option("--divergence", o->divergence_deg,
+                     "Beam divergence half-angle δ, degrees [0, 45] (default 0: collimated); the part of the "
+                     "cone below the horizon counts as missed");
       sub.add_option("--spot", o->spot_diameter, "Beam spot diameter in sample units (finite meshes; 0: fills the sample)");
       sub.add_flag("--json", o->json, "Print JSON (an object, or an array for several detectors)");
       return [o] { return run(*o); };

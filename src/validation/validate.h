@@ -6,7 +6,7 @@
 //             of incidence at several θi; the 1981 π-form (factor 4) rejected; the multiple-bounce
 //             part reported (the energy Cook-Torrance leaves out); the extracted
 //             G = f1 / (F D / (4 cos θi cos θo)) vs G_vcavity; the highlight follows F at the
-//             microfacet angle ωi·h, not at θi
+//             microfacet angle ωi·h, not at θi (shown with glass, η = 1.5, whatever the sample)
 //   gaussian  extracted G vs Smith (height-correlated) and vs the Cook-Torrance V-cavity G, with D
 //             the Beckmann NDF of α = the field's RMS slope (geometry/gaussian_heightfield.h)
 //   flat      specular reflectance against θi vs the exact Fresnel curve
