@@ -425,13 +425,16 @@ WrittenFiles write_validation_report(const ValidationReport& report, const std::
     std::string data;
     std::string clauses;
     int block = 0;
+    std::vector<double> block_thetas;
     for (double theta_i : {0.0, 30.0, 60.0}) {
       std::string rows;
       for (const auto& p : report.brdf)
         if (p.in_plane && p.theta_i_deg == theta_i)
           rows += fmt::format("{} {} {} {} {} {} {} {}\n", p.signed_theta_r_deg, p.simulated.value, p.simulated.standard_error,
-                              p.analytic, p.extracted_G.value, p.extracted_G.standard_error, p.model_G, p.vcavity_G);
+                              p.analytic, p.scored ? fmt::format("{}", p.extracted_G.value) : "NaN",
+                              p.extracted_G.standard_error, p.model_G, p.vcavity_G);
       if (rows.empty()) continue;
+      block_thetas.push_back(theta_i);
       data += fmt::format("# theta_i {}\n{}\n\n", theta_i, rows);
       clauses += fmt::format("{}\"brdf.dat\" index {} using 1:2:3 with yerrorbars pt 7 ps 0.6 lc {} title \"simulated, θi = {}°\", "
                              "\"brdf.dat\" index {} using 1:4 with lines lc {} title \"analytic\"",
@@ -445,13 +448,16 @@ WrittenFiles write_validation_report(const ValidationReport& report, const std::
          written);
     std::string G_clauses;
     for (int b = 0; b < block; ++b)
-      G_clauses += fmt::format("{}\"brdf.dat\" index {} using 1:5:6 with yerrorbars pt 7 ps 0.6 lc {} title \"extracted G, block {}\", "
-                               "\"brdf.dat\" index {} using 1:7 with lines lc {} title {}, "
-                               "\"brdf.dat\" index {} using 1:8 with lines dt 2 lc {} title \"CT V-cavity G\"",
-                               b == 0 ? "plot " : ", \\\n     ", b, b + 1, b, b, b + 1, io::gnuplot_quote(model_G_name), b, b + 1);
+      G_clauses += fmt::format("{}\"brdf.dat\" index {} using 1:5:6 with yerrorbars pt 7 ps 0.6 lc {} title \"extracted G, θi = {}°\", "
+                               "\"brdf.dat\" index {} using 1:7 with lines lc {} title {}{}",
+                               b == 0 ? "plot " : ", \\\n     ", b, b + 1, block_thetas[b], b, b + 1,
+                               io::gnuplot_quote(report.sample_kind == "gaussian" ? "Smith G" : "V-cavity G"),
+                               report.sample_kind == "gaussian"
+                                   ? fmt::format(", \"brdf.dat\" index {} using 1:8 with lines dt 2 lc {} title \"V-cavity G\"", b, b + 1)
+                                   : std::string());
     plot(directory, "geometry_term", data,
          fmt::format("set title {}\n", io::gnuplot_quote("Extracted G = f_1 / (F D / (4 cos θi cos θo)) — " + report.sample_spec)) +
-             "set xlabel \"signed θ_r (deg)   (blocks: θi = 0°, 30°, 60°)\"\nset ylabel \"G\"\nset yrange [0:1.2]\nset grid\n"
+             "set xlabel \"signed θ_r (deg)   (< 0: specular side)\"\nset ylabel \"G\"\nset yrange [0:1.2]\nset grid\n"
              "set key bottom center box opaque\n" + G_clauses + "\n",
          written);
     // z-score histogram against the unit normal.
