@@ -45,8 +45,8 @@ class CookTorranceBrdf final : public FormulaBrdf<CookTorranceBrdf> {
     const std::complex<T> eta(T(eta_.real()), T(eta_.imag()));
     if (fresnel_ == FresnelChoice::Schlick) {
       // F0 precomputed at binding for double; the quad reference forms it from the same index.
-      const T f0 = std::is_same_v<T, double> ? T(normal_reflectance_) : optics::normal_incidence_reflectance<T>(eta);
-      return optics::fresnel_schlick<T>(cos_theta_d, f0);
+      if constexpr (std::is_same_v<T, double>) return optics::fresnel_schlick<T>(cos_theta_d, normal_reflectance_);
+      else return optics::fresnel_schlick<T>(cos_theta_d, optics::normal_incidence_reflectance<T>(eta));
     }
     return optics::fresnel_conductor<T>(cos_theta_d, eta).R;
   }
