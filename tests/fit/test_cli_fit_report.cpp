@@ -11,6 +11,7 @@
 #include <filesystem>
 #include <fstream>
 #include <regex>
+#include <unistd.h>
 
 using gonio::testing::Captured;
 using gonio::testing::run_gonio;
@@ -21,7 +22,7 @@ namespace {
 
 const fs::path& run_directory() {
   static const fs::path directory = [] {
-    const fs::path dir = fs::temp_directory_path() / "gonio-test-fit-report-run";
+    const fs::path dir = fs::temp_directory_path() / ("gonio-test-fit-report-run-" + std::to_string(::getpid()));
     fs::remove_all(dir);
     const auto run = run_gonio(std::string("campaign ") + GONIO_SOURCE_DIR + "/tests/campaign/small.toml --out " +
                                dir.string());
@@ -65,7 +66,7 @@ TEST(CliFit, JsonHasTheModelsBestFirst) {
 }
 
 TEST(CliFit, WritesTablesAndPlots) {
-  const fs::path out = fs::temp_directory_path() / "gonio-test-fit-out";
+  const fs::path out = fs::temp_directory_path() / ("gonio-test-fit-out-" + std::to_string(::getpid()));
   fs::remove_all(out);
   const auto run =
       run_gonio("fit " + (run_directory() / "results.csv").string() + " --models lambert,ward --out " + out.string());
@@ -77,7 +78,7 @@ TEST(CliFit, WritesTablesAndPlots) {
 }
 
 TEST(CliFit, BadInputIsAUsageErrorNamingTheProblem) {
-  const fs::path bad = fs::temp_directory_path() / "gonio-test-fit-bad.csv";
+  const fs::path bad = fs::temp_directory_path() / ("gonio-test-fit-bad-" + std::to_string(::getpid()) + ".csv");
   std::ofstream(bad) << read(run_directory() / "results.csv") << "30,0,20,180,0,550,nan,0.1,1,1,0,0.001,1000,ok\n";
   auto run = run_gonio("fit " + bad.string());
   EXPECT_EQ(run.exit_code, 2);
