@@ -4,6 +4,7 @@
 #include "campaign/outputs.h"
 #include "campaign/runner.h"
 #include "devices/detector/tracer_backend.h"
+#include "common/scratch_files.h"
 
 #include <gtest/gtest.h>
 
@@ -22,24 +23,9 @@ namespace fs = std::filesystem;
 
 namespace {
 
-fs::path fresh_directory(const std::string& name) {
-  const fs::path dir = fs::temp_directory_path() / ("gonio-merl-" + name + "-" + std::to_string(getpid()));
-  fs::remove_all(dir);
-  fs::create_directories(dir);
-  return dir;
-}
-
-std::string read_file(const fs::path& file) {
-  std::ifstream in(file, std::ios::binary);
-  std::stringstream text;
-  text << in.rdbuf();
-  return text.str();
-}
-
-std::size_t count_lines(const fs::path& file) {
-  const std::string text = read_file(file);
-  return static_cast<std::size_t>(std::count(text.begin(), text.end(), '\n'));
-}
+fs::path fresh_directory(const std::string& name) { return gonio::testing::fresh_directory("merl-" + name); }
+using gonio::testing::count_lines;
+using gonio::testing::read_file;
 
 // An isotropic sample (MERL tables are isotropic): a random Gaussian heightfield of RMS slope 0.3.
 constexpr const char* kIsotropicSample = "gaussian:slope=0.3,size=128,correlation=4";

@@ -1,6 +1,7 @@
 // The campaign runner end to end: the embedded instrument over real Modbus TCP, SIGKILL then
 // --resume, and the remote mode against `gonio serve`.
 #include "campaign/runner.h"
+#include "common/scratch_files.h"
 
 #include <gtest/gtest.h>
 
@@ -21,24 +22,9 @@ namespace fs = std::filesystem;
 
 namespace {
 
-fs::path fresh_directory(const std::string& name) {
-  const fs::path dir = fs::temp_directory_path() / ("gonio-runner-" + name + "-" + std::to_string(getpid()));
-  fs::remove_all(dir);
-  fs::create_directories(dir);
-  return dir;
-}
-
-std::string read_file(const fs::path& file) {
-  std::ifstream in(file);
-  std::stringstream text;
-  text << in.rdbuf();
-  return text.str();
-}
-
-std::size_t count_lines(const fs::path& file) {
-  const std::string text = read_file(file);
-  return static_cast<std::size_t>(std::count(text.begin(), text.end(), '\n'));
-}
+fs::path fresh_directory(const std::string& name) { return gonio::testing::fresh_directory("runner-" + name); }
+using gonio::testing::count_lines;
+using gonio::testing::read_file;
 
 // A gold V-groove campaign of in-plane points; `time_scale` sets how long the motors take.
 fs::path write_campaign(const fs::path& dir, double time_scale) {
