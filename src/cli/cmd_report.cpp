@@ -35,7 +35,7 @@ struct ReportOptions {
   std::string models;
   int starts = 8;
   bool no_validation = false;
-  std::uint64_t validation_rays = 100000;
+  std::uint64_t validation_rays = 400000;  // at 1e5 the dimmest scored readings have too few hits for replicate error bars (mean z² 2.3)
   bool no_convergence = false;
   std::string convergence_case;
   std::string convergence_budgets;
@@ -348,7 +348,7 @@ CommandRegistration registration{
       sub.add_option("--models", options->models, "Models to fit (as gonio fit --models; default every variant)");
       sub.add_option("--starts", options->starts, "Fit starts per model (as gonio fit --starts)")->check(CLI::Range(1, 1000));
       sub.add_flag("--no-validation", options->no_validation, "Leave out the gonio validate section");
-      sub.add_option("--validation-rays", options->validation_rays, "Rays per light position for gonio validate (default 100000)");
+      sub.add_option("--validation-rays", options->validation_rays, "Rays per light position for gonio validate (default 400000)");
       sub.add_flag("--no-convergence", options->no_convergence, "Leave out the gonio convergence section");
       sub.add_option("--convergence-case", options->convergence_case,
                      "Case for gonio convergence (default from the sample: vcavity, flat-conductor, mirror-grating)");
