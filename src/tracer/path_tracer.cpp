@@ -198,7 +198,7 @@ struct RunContext {
   const TraceSettings* settings;
   const SurfaceScene* scene;
   glm::dvec3 towards_surface_sample;  // −ωi
-  std::size_t strata_x, strata_y;     // stratified origins: the first strata_x·strata_y rays
+  EntryStrata strata;                 // the default entry points
   double back_up;       // after a bounce
   double wrap_back_up;  // after re-entering the tile (outside the tile there is nothing to hit)
   double near_border;   // bounce points closer than this to their triangle's border check its neighbours
@@ -218,7 +218,6 @@ void trace_block(const RunContext& run, const Facets& facets, std::uint64_t firs
   const glm::dvec2 period = scene.period();
   const bool periodic = scene.periodic();
   const bool diffuse = target.response == SurfaceResponse::Lambertian;
-  const std::uint64_t strata = run.strata_x * run.strata_y;
 
   RayFilterState filter_state;
   FilterContext filter_context;
@@ -311,12 +310,8 @@ void trace_block(const RunContext& run, const Facets& facets, std::uint64_t firs
       if (settings.entry_point) {
         entry = settings.entry_point(ray, random);
       } else {
-        entry.x = random.uniform(), entry.y = random.uniform();
-        if (ray < strata) {
-          const std::uint64_t cell_x = ray % run.strata_x, cell_y = ray / run.strata_x;
-          entry.x = (static_cast<double>(cell_x) + entry.x) / static_cast<double>(run.strata_x);
-          entry.y = (static_cast<double>(cell_y) + entry.y) / static_cast<double>(run.strata_y);
-        }
+        const double jitter_x = random.uniform();
+        entry = run.strata.point(ray, {jitter_x, random.uniform()});
       }
       // The beam is infinite for a periodic tile (entry points uniform over the tile) and covers
       // the mesh's bounding box otherwise. The ray starts above the entry point, on its way to it.
@@ -545,9 +540,7 @@ TraceResult run_blocks(const TraceTarget& target, const TraceSettings& settings,
   run.settings = &settings;
   run.scene = target.scene;
   run.towards_surface_sample = -glm::normalize(settings.incident_direction);
-  run.strata_x = static_cast<std::size_t>(std::floor(std::sqrt(static_cast<double>(settings.rays))));
-  run.strata_x = std::max<std::size_t>(run.strata_x, 1);
-  run.strata_y = settings.rays / run.strata_x;
+  run.strata = default_entry_strata(*target.scene, settings.rays);
   run.back_up = kBackUpRelative * target.scene->scale();
   run.wrap_back_up = kWrapBackUpRelative * target.scene->scale();
   run.near_border = kNearBorderRelative * target.scene->scale();
@@ -605,6 +598,17 @@ TraceResult run_blocks(const TraceTarget& target, const TraceSettings& settings,
 }
 
 }  // namespace
+
+EntryStrata default_entry_strata(const SurfaceScene& scene, std::uint64_t rays) {
+  EntryStrata strata;
+  if (scene.constant_along_y()) {
+    strata.x = std::max<std::uint64_t>(rays, 1);
+    return strata;
+  }
+  strata.x = std::max<std::uint64_t>(static_cast<std::uint64_t>(std::floor(std::sqrt(static_cast<double>(rays)))), 1);
+  strata.y = rays / strata.x;
+  return strata;
+}
 
 TraceResult trace(const TraceTarget& target, const TraceSettings& settings) {
   validate(target, settings);

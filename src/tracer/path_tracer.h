@@ -89,7 +89,7 @@ struct TraceSettings {
   std::vector<std::complex<double>> eta;
   // Where ray `ray` meets the top plane of the tile (periodic: z = z_max over the tile; finite
   // mesh: the top of its bounding box), as a point of the unit square [0,1)² over that tile/box.
-  // Default (unset): jittered strata in ray order (spatially coherent), the remainder uniform.
+  // Default (unset): the jittered strata of default_entry_strata, in ray order.
   // The measurement may plug in its own (e.g. scrambled Sobol) points here.
   std::function<glm::dvec2(std::uint64_t ray, RayRandomStream& random)> entry_point;
   // The point of the unit square that picks ray `ray`'s frame when TraceTarget::frame_per_ray is
@@ -103,6 +103,25 @@ struct TraceSettings {
   bool tally_bounce_energy = true;  // per-bounce-count escaped energy
   EscapeSinkFactory escape_sink;    // optional
 };
+
+// The default entry points (TraceSettings::entry_point unset): ray r < x·y lies in stratum
+// (r mod x, r div x) of an x × y grid over the unit square, jittered by `jitter`; the remaining
+// rays take `jitter` itself (uniform). Consecutive rays are neighbours on the tile, so the
+// tracer's coherent first-query streams are coherent and the BVH nodes they need stay cached.
+struct EntryStrata {
+  std::uint64_t x = 1, y = 1;
+  glm::dvec2 point(std::uint64_t ray, glm::dvec2 jitter) const {
+    if (ray >= x * y) return jitter;
+    return {(static_cast<double>(ray % x) + jitter.x) / static_cast<double>(x),
+            (static_cast<double>(ray / x) + jitter.y) / static_cast<double>(y)};
+  }
+};
+// A square grid of ⌊√rays⌋ columns; on a surface constant along y (SurfaceScene::constant_along_y)
+// strata across x only (x = rays, y = 1): where a ray enters along y does not matter there, and on
+// a wide grating a square grid's row would run across every groove of the tile (32768 grooves:
+// every row of 1414 rays sweeps the whole BVH through the cache, 1.8 instead of 3.1 M paths/s on
+// one core), while strata across x give ~60 consecutive rays per groove.
+EntryStrata default_entry_strata(const SurfaceScene& scene, std::uint64_t rays);
 
 constexpr std::size_t kMaxWavelengths = 64;
 

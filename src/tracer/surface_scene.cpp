@@ -132,9 +132,11 @@ SurfaceScene::SurfaceScene(const EmbreeDevice& device, const geometry::TriMesh& 
     normals_[face.idx()] = length > 0.0 ? cross / length : glm::dvec3(0.0);  // degenerate: never front-facing
   }
   const double orientation = area_weighted_normal.z < 0.0 ? -1.0 : 1.0;
+  constant_along_y_ = true;
   for (std::size_t triangle = 0; triangle < normals_.size(); ++triangle) {
     normals_[triangle] *= orientation;
     plane_offsets_[triangle] = glm::dot(normals_[triangle], points[indices[3 * triangle]]);
+    constant_along_y_ = constant_along_y_ && normals_[triangle].y == 0.0;
   }
   prepare_tracing_records();
   rtcSetGeometryBuildQuality(geometry, RTC_BUILD_QUALITY_HIGH);

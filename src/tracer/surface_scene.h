@@ -75,6 +75,10 @@ class SurfaceScene {
   double start_height() const { return start_height_; }
   // Length scale of the tile (largest box edge); epsilons are relative to it.
   double scale() const { return scale_; }
+  // Every facet normal has n.y = 0 exactly: the surface is constant along y (a 1D grating, whose
+  // grooves run along y in the tile frame, geometry/vgroove.h), so a path does not depend on where
+  // along y it enters.
+  bool constant_along_y() const { return constant_along_y_; }
 
   const glm::dvec3& normal(std::uint32_t triangle) const { return records_[triangle].normal; }
   // Starts loading what the tracer reads about `triangle` (a hint; no effect on results).
@@ -113,6 +117,7 @@ class SurfaceScene {
 
   RTCScene scene_ = nullptr;
   bool periodic_ = false;
+  bool constant_along_y_ = false;
   glm::dvec3 offset_{0.0}, lower_{0.0}, upper_{0.0};
   double start_height_ = 0.0, scale_ = 1.0;
   std::vector<glm::dvec3> points_;  // the float vertices, as doubles

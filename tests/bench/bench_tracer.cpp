@@ -117,8 +117,7 @@ Throughput run_bare(const BareScene& bare, const TraceTarget& target, const glm:
   const glm::dvec3 lower = scene.lower(), upper = scene.upper();
   const glm::dvec2 period = scene.period();
   const double epsilon = kBareTnearRelative * scene.scale();
-  const std::size_t strata_x = std::max<std::size_t>(1, static_cast<std::size_t>(std::sqrt(double(paths))));
-  const std::size_t strata_y = paths / strata_x;
+  const EntryStrata strata = default_entry_strata(scene, paths);
   const std::size_t block_size = 4096, blocks = (paths + block_size - 1) / block_size;
   std::vector<std::uint64_t> escaped(blocks), queries(blocks);
   const std::clock_t cpu_start = std::clock();
@@ -140,12 +139,9 @@ Throughput run_bare(const BareScene& bare, const TraceTarget& target, const glm:
           RayRandomStream random(1, ray);
           const RayFrame frame = target.frame_per_ray ? target.frame_per_ray({random.uniform(), random.uniform()}) : target.frame;
           glm::dvec3 d = glm::normalize(frame.scene_from_sample * -wi);
-          double u0 = random.uniform(), u1 = random.uniform();
-          if (ray < strata_x * strata_y) {
-            u0 = (double(ray % strata_x) + u0) / double(strata_x);
-            u1 = (double(ray / strata_x) + u1) / double(strata_y);
-          }
-          glm::dvec3 p(lower.x + u0 * (upper.x - lower.x), lower.y + u1 * (upper.y - lower.y), scene.start_height());
+          const double jitter_x = random.uniform();
+          const glm::dvec2 u = strata.point(ray, {jitter_x, random.uniform()});
+          glm::dvec3 p(lower.x + u.x * (upper.x - lower.x), lower.y + u.y * (upper.y - lower.y), scene.start_height());
           for (int bounce = 0; bounce < 1000;) {
             if (d.z >= 0.0 && p.z >= upper.z) {
               ++block_escaped;
@@ -209,8 +205,7 @@ Throughput run_bare_stream(const BareScene& bare, const TraceTarget& target, con
   const SurfaceScene& scene = *target.scene;
   const glm::dvec3 lower = scene.lower(), upper = scene.upper();
   const double epsilon = kBareTnearRelative * scene.scale();
-  const std::size_t strata_x = std::max<std::size_t>(1, static_cast<std::size_t>(std::sqrt(double(paths))));
-  const std::size_t strata_y = paths / strata_x;
+  const EntryStrata strata = default_entry_strata(scene, paths);
   const std::size_t blocks = (paths + batch - 1) / batch;
   std::vector<std::uint64_t> escaped(blocks), queries(blocks);
   struct Path {
@@ -241,12 +236,9 @@ Throughput run_bare_stream(const BareScene& bare, const TraceTarget& target, con
           Path& path = live[count++];
           path.frame = target.frame_per_ray ? target.frame_per_ray({random.uniform(), random.uniform()}) : target.frame;
           path.d = glm::normalize(path.frame.scene_from_sample * -wi);
-          double u0 = random.uniform(), u1 = random.uniform();
-          if (ray < strata_x * strata_y) {
-            u0 = (double(ray % strata_x) + u0) / double(strata_x);
-            u1 = (double(ray / strata_x) + u1) / double(strata_y);
-          }
-          path.p = {lower.x + u0 * (upper.x - lower.x), lower.y + u1 * (upper.y - lower.y), scene.start_height()};
+          const double jitter_x = random.uniform();
+          const glm::dvec2 u = strata.point(ray, {jitter_x, random.uniform()});
+          path.p = {lower.x + u.x * (upper.x - lower.x), lower.y + u.y * (upper.y - lower.y), scene.start_height()};
           path.bounces = 0;
         }
         bool coherent = true;
