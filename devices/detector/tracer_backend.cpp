@@ -77,41 +77,12 @@ MeasurementResult TracerBackend::measure(const MeasurementRequest& request) {
 
 namespace {
 
-// Σw and Σw² of the escaping rays one replicate put into one bin (or the whole hemisphere).
-struct BinSums {
-  double sum = 0.0, sum_of_squares = 0.0;
-  void add(double w) {
-    sum += w;
-    sum_of_squares += w * w;
-  }
-};
-
-// Φ/Φ_inc of one bin and its standard uncertainty, by the rule of measurement.h: Owen-scrambled
-// Sobol replicates give the spread of the replicate means, plain Monte Carlo the per-ray variance
-// of the pooled weighted rays (the rule read_detectors applies to a detector cone).
-std::pair<double, double> fraction_estimate(const measurement::LightPositionTrace& trace,
-                                            const std::vector<std::vector<BinSums>>& per_replicate, std::size_t bin) {
-  const double replicates = static_cast<double>(per_replicate.size());
-  if (trace.sampling == measurement::Sampling::Sobol) {
-    double sum = 0.0, sum_of_squares = 0.0;
-    for (std::size_t r = 0; r < per_replicate.size(); ++r) {
-      const double mean = per_replicate[r][bin].sum / static_cast<double>(trace.replicates[r].rays);
-      sum += mean;
-      sum_of_squares += mean * mean;
-    }
-    const double value = sum / replicates;
-    const double variance = replicates > 1 ? std::max(0.0, (sum_of_squares - sum * sum / replicates) / (replicates - 1.0)) : 0.0;
-    return {value, std::sqrt(variance / replicates)};
-  }
-  const double rays = static_cast<double>(trace.rays);
-  BinSums pooled;
-  for (const auto& sums : per_replicate) {
-    pooled.sum += sums[bin].sum;
-    pooled.sum_of_squares += sums[bin].sum_of_squares;
-  }
-  const double value = pooled.sum / rays;
-  const double variance = rays > 1 ? std::max(0.0, pooled.sum_of_squares / rays - value * value) * rays / (rays - 1.0) : 0.0;
-  return {value, std::sqrt(variance / rays)};
+// Φ/Φ_inc of one bin and its standard uncertainty: the rule read_detectors applies to a cone.
+measurement::Estimate bin_estimate(const measurement::LightPositionTrace& trace,
+                                   const std::vector<std::vector<measurement::WeightSums>>& per_replicate, std::size_t bin) {
+  std::vector<measurement::WeightSums> sums;
+  for (const auto& replicate : per_replicate) sums.push_back(replicate[bin]);
+  return measurement::fraction_estimate(trace, sums);
 }
 
 }  // namespace
@@ -127,9 +98,9 @@ HemisphereTally TracerBackend::measure_hemisphere(const MeasurementRequest& requ
   // Bins [0, cells): the grid; then the whole hemisphere, its single- and multiple-bounce parts.
   const std::size_t all = cells, single = cells + 1, multiple = cells + 2;
   const double rotation_rad = radians_from_degrees(request.sample_rotation_deg);
-  std::vector<std::vector<BinSums>> per_replicate;
+  std::vector<std::vector<measurement::WeightSums>> per_replicate;
   for (const measurement::EscapedRays& replicate : trace.replicates) {
-    std::vector<BinSums> sums(cells + 3);
+    std::vector<measurement::WeightSums> sums(cells + 3);
     for (std::size_t e = 0; e < replicate.directions.size(); ++e) {
       const glm::dvec3 d(replicate.directions[e]);  // sample frame; escaping rays have z > 0
       const double theta = std::acos(std::clamp(d.z, -1.0, 1.0));
@@ -152,14 +123,16 @@ HemisphereTally TracerBackend::measure_hemisphere(const MeasurementRequest& requ
     const double projected_sr = tally.projected_solid_angle_sr(t);
     for (int p = 0; p < phi_bins; ++p) {
       const std::size_t cell = std::size_t(t) * std::size_t(phi_bins) + std::size_t(p);
-      const auto [fraction, fraction_stderr] = fraction_estimate(trace, per_replicate, cell);
-      tally.brdf[cell] = fraction / projected_sr;
-      tally.brdf_stderr[cell] = fraction_stderr / projected_sr;
+      const measurement::Estimate fraction = bin_estimate(trace, per_replicate, cell);
+      tally.brdf[cell] = fraction.value / projected_sr;
+      tally.brdf_stderr[cell] = fraction.standard_error / projected_sr;
     }
   }
-  std::tie(tally.reflectance, tally.reflectance_stderr) = fraction_estimate(trace, per_replicate, all);
-  tally.single_bounce_reflectance = fraction_estimate(trace, per_replicate, single).first;
-  tally.multiple_bounce_reflectance = fraction_estimate(trace, per_replicate, multiple).first;
+  const measurement::Estimate reflectance = bin_estimate(trace, per_replicate, all);
+  tally.reflectance = reflectance.value;
+  tally.reflectance_stderr = reflectance.standard_error;
+  tally.single_bounce_reflectance = bin_estimate(trace, per_replicate, single).value;
+  tally.multiple_bounce_reflectance = bin_estimate(trace, per_replicate, multiple).value;
   return tally;
 }
 

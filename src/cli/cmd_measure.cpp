@@ -26,7 +26,7 @@ struct MeasureOptions {
   std::uint64_t rays = 1000000;
   std::uint64_t seed = 1;
   int threads = 0;
-  int replicates = 16;
+  int replicates = measurement::kDefaultReplicates;
   int max_bounces = 1000;
   std::string sampling = "sobol";
   double spot_diameter = 0.0;
@@ -159,7 +159,7 @@ CommandRegistration registration{
       sub.add_option("--seed", o->seed, "Random seed (default 1)");
       sub.add_option("--threads", o->threads, "Threads (default 0: all cores)");
       sub.add_option("--sampling", o->sampling, "sobol (Owen-scrambled, default) or random");
-      sub.add_option("--replicates", o->replicates, "Independent replicates behind the error bar (default 16)");
+      sub.add_option("--replicates", o->replicates, "Independent replicates behind the error bar (default 64)");
       sub.add_option("--max-bounces", o->max_bounces, "Depth cap (default 1000)");
       sub.add_option("--divergence", o->divergence_deg,
                      "Beam divergence half-angle δ, degrees [0, 45] (default 0: collimated); the part of the "

@@ -254,30 +254,11 @@ std::vector<DetectorReading> read_detectors(const LightPositionTrace& trace, con
     replicate_sums.push_back(std::move(sums));
   }
 
-  // The fraction of the incident energy in a detector, and its standard error (see measurement.h).
-  const double replicates = static_cast<double>(trace.replicates.size());
-  const double total_rays = static_cast<double>(trace.rays);
+  // The fraction of the incident energy in a detector, and its standard error.
   auto estimate = [&](WeightSums DetectorSums::*part, std::size_t index) {
-    Estimate e;
-    if (trace.sampling == Sampling::Sobol) {
-      double sum = 0.0, sum_of_squares = 0.0;
-      for (std::size_t r = 0; r < replicate_sums.size(); ++r) {
-        const double mean_r = (replicate_sums[r][index].*part).sum / static_cast<double>(trace.replicates[r].rays);
-        sum += mean_r;
-        sum_of_squares += mean_r * mean_r;
-      }
-      e.value = sum / replicates;
-      const double variance = std::max(0.0, (sum_of_squares - sum * sum / replicates) / (replicates - 1.0));
-      e.standard_error = std::sqrt(variance / replicates);
-    } else {
-      WeightSums pooled;
-      for (const auto& sums : replicate_sums) pooled.add(sums[index].*part);
-      e.value = pooled.sum / total_rays;
-      const double variance =
-          std::max(0.0, pooled.sum_of_squares / total_rays - e.value * e.value) * total_rays / (total_rays - 1.0);
-      e.standard_error = std::sqrt(variance / total_rays);
-    }
-    return e;
+    std::vector<WeightSums> per_replicate;
+    for (const auto& sums : replicate_sums) per_replicate.push_back(sums[index].*part);
+    return fraction_estimate(trace, per_replicate);
   };
   auto scaled = [](Estimate e, double factor) { return Estimate{e.value * factor, e.standard_error * factor}; };
 
@@ -301,6 +282,33 @@ std::vector<DetectorReading> read_detectors(const LightPositionTrace& trace, con
     }
   }
   return readings;
+}
+
+Estimate fraction_estimate(const LightPositionTrace& trace, const std::vector<WeightSums>& per_replicate) {
+  if (per_replicate.size() != trace.replicates.size())
+    throw std::invalid_argument("fraction_estimate: one sum per replicate is needed");
+  const double replicates = static_cast<double>(per_replicate.size());
+  Estimate e;
+  if (trace.sampling == Sampling::Sobol) {
+    double sum = 0.0, sum_of_squares = 0.0;
+    for (std::size_t r = 0; r < per_replicate.size(); ++r) {
+      const double mean_r = per_replicate[r].sum / static_cast<double>(trace.replicates[r].rays);
+      sum += mean_r;
+      sum_of_squares += mean_r * mean_r;
+    }
+    e.value = sum / replicates;
+    const double variance =
+        replicates > 1.0 ? std::max(0.0, (sum_of_squares - sum * sum / replicates) / (replicates - 1.0)) : 0.0;
+    e.standard_error = std::sqrt(variance / replicates);
+    return e;
+  }
+  const double rays = static_cast<double>(trace.rays);
+  WeightSums pooled;
+  for (const WeightSums& sums : per_replicate) pooled.add(sums);
+  e.value = pooled.sum / rays;
+  const double variance = rays > 1.0 ? std::max(0.0, pooled.sum_of_squares / rays - e.value * e.value) * rays / (rays - 1.0) : 0.0;
+  e.standard_error = std::sqrt(variance / rays);
+  return e;
 }
 
 MeasurementResult measure(const tracer::TracedSample& sample, const MeasurementSettings& settings) {

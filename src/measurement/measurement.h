@@ -11,6 +11,10 @@
 // independent randomizations of one QMC rule, and the standard error is the spread of their means,
 // sd/√R (i.i.d. per-ray formulas would overstate a QMC error). With plain Monte Carlo the per-ray
 // variance of the weighted rays is used (Σw² of every accepted ray, not a Poisson count).
+// R = 64 by default: with 16, a dim reading's replicates hold a handful of hits each, the spread
+// is itself too noisy (and low when the mean is low), and over repeated seeds the z-scores of a
+// V-cavity at 1e5 rays had mean z² 1.22 and 3.2× the normal rate of |z| > 3; with 64 they have
+// 1.03 and the normal rate, at the same RMS error (tests/measurement/test_statistics.cpp).
 //
 // Beam: collimated along ωi, or divergent: each ray's ωi drawn uniformly in solid angle over the
 // cone of half-angle δ around the nominal ωi (beam_direction_in_cone). Φ_inc is the whole beam:
@@ -23,6 +27,7 @@
 // sample is lost, as on a real instrument; `intercepted_fraction` reports how much hit).
 #include "geometry/microsurface.h"
 #include "measurement/detector.h"
+#include "measurement/detector_tally.h"
 #include "tracer/sample_tracer.h"
 
 #include <complex>
@@ -48,6 +53,8 @@ struct Beam {
   double spot_diameter = 0.0;              // in sample units; 0: the beam covers the sample exactly
 };
 
+constexpr int kDefaultReplicates = 64;
+
 struct MeasurementSettings {
   Beam beam;
   std::vector<DetectorPosition> detectors;
@@ -63,7 +70,7 @@ struct MeasurementSettings {
   // Under Sobol sampling, draw the V-cavity of each ray from Sobol pair 1 (true) or from the ray's
   // own random stream (false: only the entry points are quasi-random; kept to show the gain).
   bool sobol_cavities = true;
-  int replicates = 16;
+  int replicates = kDefaultReplicates;
 };
 
 // The random stream (core/random.h) of a divergent beam's directions under Sampling::Random.
@@ -139,6 +146,10 @@ LightPositionTrace trace_light_position(const tracer::TracedSample& sample, cons
 // Reads detectors of the given positions and aperture from a traced light position.
 std::vector<DetectorReading> read_detectors(const LightPositionTrace& trace, const std::vector<DetectorPosition>& positions,
                                             double aperture_half_angle_deg);
+
+// Φ/Φ_inc of one tally (a detector cone, a hemisphere bin) and its standard uncertainty, by the
+// rule at the top of this file; `per_replicate[r]` holds Σw and Σw² of replicate r's rays in it.
+Estimate fraction_estimate(const LightPositionTrace& trace, const std::vector<WeightSums>& per_replicate);
 
 // Both steps: trace, then read the detectors of `settings`.
 MeasurementResult measure(const tracer::TracedSample& sample, const MeasurementSettings& settings);

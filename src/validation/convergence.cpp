@@ -175,7 +175,9 @@ ConvergenceReport run_convergence(const std::string& case_name, const Convergenc
   const CaseDefinition definition = case_named(case_name);
   const std::vector<std::uint64_t> budgets = settings.budgets.empty() ? default_budgets(case_name) : settings.budgets;
   for (std::uint64_t b : budgets)
-    if (b < 16) throw std::invalid_argument("convergence budget " + std::to_string(b) + " is below 16 rays (the replicates)");
+    if (b < static_cast<std::uint64_t>(measurement::kDefaultReplicates))
+      throw std::invalid_argument(fmt::format("convergence budget {} is below {} rays (the replicates)", b,
+                                              measurement::kDefaultReplicates));
   ConvergenceReport report;
   report.case_name = case_name;
   report.description = definition.description;
@@ -295,9 +297,11 @@ WrittenFiles write_convergence_report(const ConvergenceReport& report, const std
   md += fmt::format("Sample `{}`; {} threads (0: all cores); machine 1-minute load average {:.2f} when measured. "
                     "Seconds are the wall time of the traces.\n\n",
                     report.sample_spec, report.threads, report.load_average);
-  md += "Estimators: `random` = plain Monte Carlo (Philox), error bar from the per-ray variance; `sobol` = Owen-scrambled "
-        "Sobol entry points (and V-cavity draws, and divergent-beam directions), error bar from 16 independent "
-        "randomizations; `sobol-entry` = Sobol entry points with the V-cavities drawn at random.\n\n";
+  md += fmt::format(
+      "Estimators: `random` = plain Monte Carlo (Philox), error bar from the per-ray variance; `sobol` = Owen-scrambled "
+      "Sobol entry points (and V-cavity draws, and divergent-beam directions), error bar from {} independent "
+      "randomizations; `sobol-entry` = Sobol entry points with the V-cavities drawn at random.\n\n",
+      measurement::kDefaultReplicates);
   md += "| estimator | rays | seconds | RMS rel. error | max rel. error | mean z | mean z² | readings |\n";
   md += "|---|---:|---:|---:|---:|---:|---:|---:|\n";
   for (const auto& r : report.rows)
