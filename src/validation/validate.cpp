@@ -4,6 +4,7 @@
 #include "geometry/microsurface.h"
 #include "io/files.h"
 #include "io/gnuplot.h"
+#include "numerics/chi_square.h"
 #include "optics/masking.h"
 #include "tracer/embree_device.h"
 #include "tracer/sample_tracer.h"
@@ -11,6 +12,7 @@
 #include <fmt/format.h>
 
 #include <algorithm>
+#include <functional>
 #include <chrono>
 #include <cmath>
 #include <stdexcept>
@@ -27,11 +29,30 @@ using measurement::DetectorPosition;
 using measurement::Estimate;
 
 // A reading gets a z-score only with enough detector hits that its replicate error bar means
-// something (16 replicates of a handful of hits each have a skewed spread).
+// something (replicates of a handful of hits each have a skewed spread).
 constexpr std::uint64_t kMinimumHits = 200;
 // Pass criteria of the statistical checks (stated in the report).
-constexpr double kMaxAbsZ = 5.0;       // 16-replicate t-statistics have heavier tails than a normal
-constexpr double kMaxMeanZ2 = 2.0;     // mean z² of a calibrated error bar is 1 (± ~0.3 for 30 readings)
+constexpr double kMaxAbsZ = 5.0;       // replicate t-statistics have heavier tails than a normal
+// Mean z² of n calibrated readings is χ²_n / n: 1 on average, spread ~√(2/n). A check fails above
+// its 99.9 % quantile, so a correct model fails one check in a thousand whatever n (2.10 for 25
+// readings, 3.74 for 6).
+constexpr double kMeanZ2FalseFailure = 1e-3;
+constexpr int kMinimumScoredReadings = 10;  // of the V-cavity BRDF check
+// The reason a check could not conclude, for its result line ("" when there are enough readings).
+std::string too_few_readings(int scored, int needed) {
+  if (scored >= needed) return "";
+  return fmt::format(" — too few readings with ≥ {} detector hits ({} < {}): raise --rays or --aperture", kMinimumHits,
+                     scored, needed);
+}
+double max_mean_z2(int readings) {
+  if (readings < 1) return 0.0;
+  double low = 0.0, high = 100.0;  // bracket of χ²/n; P[χ²_n ≥ 100 n] is far below 1e-3
+  for (int step = 0; step < 60; ++step) {
+    const double middle = 0.5 * (low + high);
+    (numerics::chi_square_p_value(middle * readings, readings) > kMeanZ2FalseFailure ? low : high) = middle;
+  }
+  return high;
+}
 constexpr double kRejectMeanZ2 = 25.0;  // a wrong model must miss by far more
 
 struct ZStats {
@@ -51,12 +72,19 @@ double z_of(const Estimate& simulated, double analytic) {
 }
 
 // Detector positions of one light position: in-plane every 10° (not within 6° of the retro
-// direction, where a real detector blocks the beam and the V-cavity G has its kink), and a few out
-// of the plane.
+// direction, where a real detector blocks the beam and the V-cavity G has its kink), every 2° within
+// 8° of the specular direction (so that a narrow lobe, α ≈ 0.05, still has ten readings with
+// signal), and a few out of the plane. Signed θ: negative on the specular side (φ = 180°).
 std::vector<DetectorPosition> detector_set(double theta_i_deg) {
+  std::vector<double> signed_thetas;
+  for (double signed_theta = -80.0; signed_theta <= 80.0; signed_theta += 10.0) signed_thetas.push_back(signed_theta);
+  for (double offset = -8.0; offset <= 8.0; offset += 2.0) signed_thetas.push_back(-theta_i_deg + offset);
+  std::sort(signed_thetas.begin(), signed_thetas.end());
   std::vector<DetectorPosition> positions;
-  for (double signed_theta = -80.0; signed_theta <= 80.0; signed_theta += 10.0) {
-    if (std::abs(signed_theta - theta_i_deg) < 6.0) continue;
+  for (std::size_t k = 0; k < signed_thetas.size(); ++k) {
+    const double signed_theta = signed_thetas[k];
+    if (std::abs(signed_theta - theta_i_deg) < 6.0 || std::abs(signed_theta) > 85.0) continue;
+    if (k > 0 && std::abs(signed_theta - signed_thetas[k - 1]) < 1e-9) continue;  // listed twice
     positions.push_back({std::abs(signed_theta), signed_theta < 0.0 ? 180.0 : 0.0});
   }
   for (double phi : {90.0, 135.0, 225.0})
@@ -143,12 +171,14 @@ void vcavity_checks(const tracer::TracedSample& sample, const optics::Microfacet
   const ZStats zi = z_stats(in_plane), zo = z_stats(out_of_plane);
   report.checks.push_back(
       {"V-cavity single-bounce BRDF = F(ωi·h) D G_vcavity / (4 cos θi cos θo)",
-       fmt::format("every scored reading |z| < {} and mean z² < {} (readings with ≥ {} detector hits)", kMaxAbsZ,
-                   kMaxMeanZ2, kMinimumHits),
+       fmt::format("every scored reading |z| < {} and mean z² < {:.3f}, the 99.9 % quantile of χ²_n/n (readings with "
+                   "≥ {} detector hits)",
+                   kMaxAbsZ, max_mean_z2(all.count), kMinimumHits),
        fmt::format("{} readings: mean z² = {:.3f}, max |z| = {:.2f}; in plane {} (mean z² {:.3f}), out of plane {} "
-                   "(mean z² {:.3f})",
-                   all.count, all.mean_z2(), all.max_abs_z, zi.count, zi.mean_z2(), zo.count, zo.mean_z2()),
-       all.count >= 10 && all.max_abs_z < kMaxAbsZ && all.mean_z2() < kMaxMeanZ2});
+                   "(mean z² {:.3f}){}",
+                   all.count, all.mean_z2(), all.max_abs_z, zi.count, zi.mean_z2(), zo.count, zo.mean_z2(),
+                   too_few_readings(all.count, kMinimumScoredReadings)),
+       all.count >= kMinimumScoredReadings && all.max_abs_z < kMaxAbsZ && all.mean_z2() < max_mean_z2(all.count)});
 
   // The 1981 π-form is a constant factor above: the simulation must reject it.
   report.cook_torrance_1981_factor = cook_torrance_1981_factor(distribution.name(), distribution.alpha_x());
@@ -176,26 +206,49 @@ void vcavity_checks(const tracer::TracedSample& sample, const optics::Microfacet
       max_dG = std::max(max_dG, std::abs(dG)), sum_dG2 += dG * dG, ++nG;
     }
   report.checks.push_back({"Extracted G = f1 / (F D/(4 cos θi cos θo)) equals G_vcavity",
-                           fmt::format("same readings as the BRDF check (mean z² < {}); G errors reported", kMaxMeanZ2),
+                           fmt::format("same readings as the BRDF check (mean z² < {:.3f}); G errors reported",
+                                       max_mean_z2(all.count)),
                            fmt::format("{} readings with G > 0.05: RMS |G_extracted − G_vcavity| = {:.4f}, max {:.4f}", nG,
                                        nG ? std::sqrt(sum_dG2 / nG) : 0.0, max_dG),
-                           nG > 0 && all.mean_z2() < kMaxMeanZ2});
+                           nG > 0 && all.mean_z2() < max_mean_z2(all.count)});
 
   // The highlight follows F at the microfacet angle. Shown with glass whatever the sample's index:
-  // at θi = 70° its F(θi) = 0.175 is 2-4× its F(ωi·h) over these detectors (a metal's F varies far
-  // less, and a mirror's not at all), with 4× the rays of one light position.
+  // at θi = 70° its F(θi) = 0.175 is 1.4-4× its F(ωi·h) away from the specular direction (a
+  // metal's F varies far less, and a mirror's not at all).
   ValidationSettings fv = v;
   fv.eta = std::complex<double>(1.5, 0.0);
-  fv.rays = 4 * v.rays;
   report.fresnel_angle_index_label = "glass, η = 1.5";
   const double theta_i = 70.0;
+  const glm::dvec3 wi = direction_from_degrees(theta_i, 0.0);
+  // Detectors where the lobe has signal, whatever α: a narrow lobe puts nothing at 10°-50°, a broad
+  // one little anywhere. Each candidate's share of the rays comes from the closed form; the light
+  // position gets 4× the rays of the others, more (up to 16×) until three candidates are predicted
+  // twice the hits a reading needs to be scored, and keeps the candidates that are. Those within 3°
+  // of the specular direction are left out (there ωi·h = cos θi and both F agree).
+  std::vector<DetectorPosition> candidates;
+  for (double theta = 10.0; theta <= 85.0; theta += 5.0)
+    if (std::abs(theta - theta_i) >= 3.0) candidates.push_back({theta, 180.0});
+  for (double theta : {20.0, 40.0, 60.0}) candidates.push_back({theta, 150.0});
+  std::vector<double> hit_fraction;  // of the rays, per candidate
+  for (const DetectorPosition& position : candidates) {
+    const measurement::Detector detector(position, v.aperture_half_angle_deg);
+    hit_fraction.push_back(
+        detector.solid_angle_sr() * detector.cos_theta_r() *
+        detector_average([&](const glm::dvec3& wo) { return vcavity_single_bounce_brdf(distribution, {}, wi, wo); },
+                         position, v.aperture_half_angle_deg));
+  }
+  std::vector<double> sorted_fractions = hit_fraction;
+  std::sort(sorted_fractions.begin(), sorted_fractions.end(), std::greater<>());
+  const double wanted_hits = 2.0 * kMinimumHits;
+  const double rays_for_three = sorted_fractions[2] > 0.0 ? std::ceil(wanted_hits / sorted_fractions[2]) : 0.0;
+  fv.rays = static_cast<std::uint64_t>(std::clamp(rays_for_three, 4.0 * v.rays, 16.0 * v.rays));
   std::vector<DetectorPosition> positions;
-  for (double theta : {10.0, 20.0, 30.0, 40.0, 50.0}) positions.push_back({theta, 180.0});
-  for (double theta : {20.0, 40.0}) positions.push_back({theta, 150.0});
+  for (std::size_t k = 0; k < candidates.size(); ++k)
+    if (static_cast<double>(fv.rays) * hit_fraction[k] >= wanted_hits) positions.push_back(candidates[k]);
+  if (positions.empty()) positions.push_back(candidates.front());  // reported as too few readings
   const auto settings = settings_for(fv, theta_i, positions, fv.eta);
   const auto result = measurement::measure(sample, settings);
   report.rays += result.rays;
-  const glm::dvec3 wi = direction_from_degrees(theta_i, 0.0);
   const double scale = 1.0 + v.inject_error;
   double z2_micro = 0.0, z2_theta = 0.0;
   int nf = 0;
@@ -221,11 +274,12 @@ void vcavity_checks(const tracer::TracedSample& sample, const optics::Microfacet
   }
   report.checks.push_back(
       {"The V-cavity highlight follows F at the microfacet angle ωi·h, not at θi",
-       fmt::format("at θi = {}° ({}): F(ωi·h) model mean z² < {}, F(θi) model mean z² > {}", theta_i,
-                   report.fresnel_angle_index_label, kMaxMeanZ2, kRejectMeanZ2),
-       fmt::format("{} readings: mean z² = {:.3f} with F(ωi·h), {:.4g} with F(θi)", nf, nf ? z2_micro / nf : 0.0,
-                   nf ? z2_theta / nf : 0.0),
-       nf >= 3 && z2_micro / nf < kMaxMeanZ2 && z2_theta / nf > kRejectMeanZ2});
+       fmt::format("at θi = {}° ({}): F(ωi·h) model mean z² < {:.3f} (99.9 % quantile of χ²_n/n), F(θi) model mean "
+                   "z² > {}",
+                   theta_i, report.fresnel_angle_index_label, max_mean_z2(nf), kRejectMeanZ2),
+       fmt::format("{} readings: mean z² = {:.3f} with F(ωi·h), {:.4g} with F(θi){}", nf, nf ? z2_micro / nf : 0.0,
+                   nf ? z2_theta / nf : 0.0, too_few_readings(nf, 3)),
+       nf >= 3 && z2_micro / nf < max_mean_z2(nf) && z2_theta / nf > kRejectMeanZ2});
 
   // The multiple-bounce energy: what Cook-Torrance leaves out (information, always "passed").
   std::string energies;
@@ -511,8 +565,8 @@ WrittenFiles write_validation_report(const ValidationReport& report, const std::
   md += fmt::format("- sample: `{}` ({}{})\n", report.sample_spec, report.sample_kind,
                     report.distribution_label.empty() ? "" : ", " + report.distribution_label);
   md += fmt::format("- facet index: {}\n", report.settings.index_label);
-  md += fmt::format("- rays per light position: {}, seed {}, Owen-scrambled Sobol sampling, 16 replicates\n", report.settings.rays,
-                    report.settings.seed);
+  md += fmt::format("- rays per light position: {}, seed {}, Owen-scrambled Sobol sampling, {} replicates\n", report.settings.rays,
+                    report.settings.seed, measurement::kDefaultReplicates);
   md += fmt::format("- detector aperture half-angle β = {}° (the analytic side is averaged over the same cone)\n",
                     report.settings.aperture_half_angle_deg);
   md += fmt::format("- rays traced in all: {}, wall time {:.2f} s\n", report.rays, report.seconds);
