@@ -99,7 +99,7 @@ struct UnitReflectance {
 //   a² − b² = n² − k² − sin²θ,  a² + b² = √((n² − k² − sin²θ)² + 4n²k²),
 // each numerator written as a sum of squares ((a − cosθ)² + b² for Rs) and a² or b² from the
 // product a²b² = n²k² where the difference would cancel, so nothing cancels. Two square roots and
-// three divisions, ~5x cheaper than the complex form; it agrees with optics::fresnel_conductor to
+// two divisions, ~5x cheaper than the complex form; it agrees with optics::fresnel_conductor to
 // ~4e-15 absolute (checked over n, k ∈ [0.02, 20], every angle). A lossless index below 1 (total
 // internal reflection, whose critical angle the compensated complex form resolves better) goes
 // to optics::fresnel_conductor.
@@ -128,9 +128,11 @@ struct ConductorFresnel {
       b2 = 0.5 * (a2_plus_b2 - t0);
     }
     const double a = std::sqrt(a2), c = cos_theta, ca = c * a;
-    const double rs = ((a - c) * (a - c) + b2) / ((a + c) * (a + c) + b2);
-    const double rp = rs * ((ca - sin2) * (ca - sin2) + cos2 * b2) / ((ca + sin2) * (ca + sin2) + cos2 * b2);
-    return 0.5 * (rs + rp);
+    // Rs = s_num / s_den and Rp = Rs · p_num / p_den; ½ (Rs + Rp) with one division, since the
+    // divisions (and square roots) of this chain are the latency of a bounce.
+    const double s_num = (a - c) * (a - c) + b2, s_den = (a + c) * (a + c) + b2;
+    const double p_num = (ca - sin2) * (ca - sin2) + cos2 * b2, p_den = (ca + sin2) * (ca + sin2) + cos2 * b2;
+    return 0.5 * s_num * (p_den + p_num) / (s_den * p_den);
   }
 };
 
@@ -276,6 +278,12 @@ void trace_block(const RunContext& run, const Facets& facets, std::uint64_t firs
   rtcInitIntersectContext(&coherent_context);
   coherent_context.flags = RTC_INTERSECT_CONTEXT_FLAG_COHERENT;
 
+  // Without a cavity or an incident direction per ray, every ray starts in the same direction and
+  // at the same offset from the point it aims at: computed once, not per ray.
+  const bool common_start = !target.frame_per_ray && !settings.incident_direction_per_ray;
+  const glm::dvec3 common_direction = glm::normalize(target.frame.scene_from_sample * run.towards_surface_sample);
+  const glm::dvec3 common_offset = common_direction * ((scene.start_height() - upper.z) / common_direction.z);
+
   std::array<double, kMaxWavelengths> weights;
   for (std::uint64_t chunk = first_ray; chunk < end_ray; chunk += kChunk) {
     const std::size_t chunk_rays = static_cast<std::size_t>(std::min<std::uint64_t>(kChunk, end_ray - chunk));
@@ -305,7 +313,7 @@ void trace_block(const RunContext& run, const Facets& facets, std::uint64_t firs
         towards_surface = -glm::normalize(wi);
       }
       glm::dvec3& direction = start.direction;
-      direction = glm::normalize(frame.scene_from_sample * towards_surface);
+      direction = common_start ? common_direction : glm::normalize(frame.scene_from_sample * towards_surface);
       glm::dvec2 entry;
       if (settings.entry_point) {
         entry = settings.entry_point(ray, random);
@@ -317,7 +325,7 @@ void trace_block(const RunContext& run, const Facets& facets, std::uint64_t firs
       // the mesh's bounding box otherwise. The ray starts above the entry point, on its way to it.
       const glm::dvec3 aim(lower.x + entry.x * (upper.x - lower.x), lower.y + entry.y * (upper.y - lower.y), upper.z);
       glm::dvec3& point = start.point;
-      point = aim + direction * ((scene.start_height() - upper.z) / direction.z);
+      point = aim + (common_start ? common_offset : direction * ((scene.start_height() - upper.z) / direction.z));
       if (periodic) {  // the same ray, moved by whole periods into the tile
         point.x -= period.x * std::floor((point.x - lower.x) / period.x);
         point.y -= period.y * std::floor((point.y - lower.y) / period.y);

@@ -148,18 +148,6 @@ SurfaceScene::SurfaceScene(const EmbreeDevice& device, const geometry::TriMesh& 
   device.check("SurfaceScene: building the Embree scene");
 }
 
-glm::dvec3 SurfaceScene::point_on_triangle(std::uint32_t triangle, double u, double v) const {
-  u = std::max(0.0, u), v = std::max(0.0, v);
-  if (u + v > 1.0) {
-    const double sum = u + v;
-    u /= sum;
-    v /= sum;
-  }
-  const TriangleRecord& record = records_[triangle];
-  const glm::dvec3 p0 = record.corner(0);
-  return p0 + u * (record.corner(1) - p0) + v * (record.corner(2) - p0);
-}
-
 void SurfaceScene::prepare_tracing_records() {
   const std::size_t count = triangles_.size();
   records_.resize(count);

@@ -91,7 +91,17 @@ class SurfaceScene {
   // The point of `triangle` at barycentric coordinates (u, v) (Embree's: p0 + u (p1 − p0) +
   // v (p2 − p0)), clamped into the triangle and evaluated in double: exactly on the facet,
   // whatever the float hit's rounding.
-  glm::dvec3 point_on_triangle(std::uint32_t triangle, double u, double v) const;
+  glm::dvec3 point_on_triangle(std::uint32_t triangle, double u, double v) const {
+    u = std::max(0.0, u), v = std::max(0.0, v);
+    if (u + v > 1.0) {
+      const double sum = u + v;
+      u /= sum;
+      v /= sum;
+    }
+    const TriangleRecord& record = records_[triangle];
+    const glm::dvec3 p0 = record.corner(0);
+    return p0 + u * (record.corner(1) - p0) + v * (record.corner(2) - p0);
+  }
   // A lower bound of the distance (in the plane) from the point at barycentric (u, v) to the
   // nearest edge of `triangle`.
   double distance_to_border(std::uint32_t triangle, double u, double v) const {
