@@ -179,7 +179,9 @@ double log_error(double data, double model, double cos_theta_r) {
 
 double log_sigma(const MeasuredPoint& point, double floor) {
   const double c = point.wo.z;
-  const double propagated = point.standard_error * c / (1.0 + point.value * c);
+  // Never more certain than one detected ray (measurement_table.h).
+  const double sigma = std::hypot(point.standard_error, point.detection_limit);
+  const double propagated = sigma * c / (1.0 + point.value * c);
   return std::hypot(propagated, floor);
 }
 
@@ -462,7 +464,8 @@ std::string metric_description(const FitOptions& options) {
   return fmt::format(
       "Metric (Ngan, Durand & Matusik 2005, EGSR, cosine-weighted log): e = ln(1 + f_data cos θr) − ln(1 + "
       "f_model cos θr); the fit minimizes χ² = Σ (e/s)², s = sqrt((σ cos θr / (1 + f_data cos θr))² + {:g}²) with σ "
-      "the standard error of the data. rms/max error: of e (unweighted); relative error: (f_model − f_data)/f_data "
+      "the standard error of the data, never below the detection limit 1/(rays Ω cos θr) of one detected ray (a "
+      "detector that saw nothing is not exact). rms/max error: of e (unweighted); relative error: (f_model − f_data)/f_data "
       "over points with f_data > 0; reduced χ² = χ²/(N − free parameters). Uncertainties: covariance (JᵀJ)⁻¹ · "
       "max(1, reduced χ²), J = ∂(e/s)/∂p at the optimum; none for parameters fixed, at a bound or not constrained. "
       "Solver: Levenberg-Marquardt (Eigen, MINPACK) on logistic-bounded parameters, max({}, 4 × free parameters) "

@@ -10,7 +10,8 @@
 //
 //   r_k = e_k / s_k,   s_k = sqrt( (σ_k cos θr,k / (1 + f_data,k cos θr,k))² + floor² ),
 //
-// where σ_k is the standard error of f_data,k and `floor` (FitOptions::log_sigma_floor, default
+// where σ_k is the standard error of f_data,k, at least the detection limit of the point (one
+// detected ray, measurement_table.h) added in quadrature, and `floor` (FitOptions::log_sigma_floor, default
 // 1e-3, i.e. 0.1 % of 1 + f cos θr) keeps points with zero or tiny uncertainty (a detector that saw
 // nothing, noise-free synthetic data) from dominating. The fit minimizes χ² = Σ r_k².
 //

@@ -141,14 +141,28 @@ MeasurementTable read_results_csv(const std::filesystem::path& file, const std::
       throw std::runtime_error(fmt::format("{}:{}: column {}: negative value {}", name, line_number,
                                            value < 0 ? quantity : std::string("brdf_stderr"),
                                            value < 0 ? value : brdf_stderr));
+    const double cos_theta_r = std::cos(radians_from_degrees(theta_r));
+    const bool cosine_corrected = quantity == "cosine_corrected_brdf";
     double sigma = brdf_stderr;
-    if (quantity == "cosine_corrected_brdf") {
-      sigma = brdf_stderr * std::cos(radians_from_degrees(theta_r));
+    if (quantity != "brdf" && column_of.count(quantity + "_stderr")) {
+      sigma = number(quantity + "_stderr");
+      if (sigma < 0)
+        throw std::runtime_error(fmt::format("{}:{}: column {}_stderr: negative value {}", name, line_number, quantity, sigma));
+    } else if (cosine_corrected) {
+      sigma = brdf_stderr * cos_theta_r;
     } else if (quantity != "brdf") {
       sigma = brdf > 0 ? brdf_stderr * std::sqrt(std::min(1.0, value / brdf)) : brdf_stderr;
     }
     MeasuredPoint point = measured_point(theta_i, phi_i, theta_r, phi_r, rotation, wavelength, value, sigma);
     point.line = line_number;
+    if (column_of.count("rays") && column_of.count("solid_angle_sr")) {
+      const double rays = number("rays"), solid_angle_sr = number("solid_angle_sr");
+      if (!(rays >= 1) || !(solid_angle_sr > 0))
+        throw std::runtime_error(fmt::format("{}:{}: columns rays, solid_angle_sr: {} rays into {} sr cannot be a "
+                                             "measurement",
+                                             name, line_number, rays, solid_angle_sr));
+      point.detection_limit = detection_limit(rays, solid_angle_sr, cosine_corrected ? 1.0 : cos_theta_r);
+    }
     table.points.push_back(point);
   }
   if (line_number == 1) throw std::runtime_error(fmt::format("{}:1: no data rows after the header", name));
@@ -156,6 +170,10 @@ MeasurementTable read_results_csv(const std::filesystem::path& file, const std::
     throw std::runtime_error(fmt::format("{}: no row with status ok ({} skipped, {} failed)", name, table.skipped_rows,
                                          table.failed_rows));
   return table;
+}
+
+double detection_limit(double rays, double solid_angle_sr, double cos_theta_r) {
+  return cos_theta_r > 0 ? 1.0 / (rays * solid_angle_sr * cos_theta_r) : 0.0;
 }
 
 std::vector<double> wavelengths(const MeasurementTable& table) {

@@ -7,8 +7,17 @@
 //   σ(single or multiple) = σ(brdf) · sqrt(component / brdf)   (counting statistics: the variance
 //                                                               of a tally scales with its mean),
 //   σ(cosine_corrected)   = σ(brdf) · cos θr.
-// These are stated approximations (the tracer's replicate spread of each component is not in the
-// file); the fit's uncertainty floor (fit.h) keeps them from being the only weight.
+// These are stated approximations, used only when the file has no `<quantity>_stderr` column (the
+// tracer's replicate spread of that component); the fit's uncertainty floor (fit.h) keeps them
+// from being the only weight.
+//
+// Detection limit. A detector that saw nothing reads 0 with a replicate spread of 0, which is not
+// an uncertainty of 0: a reading of 0 hits is as consistent with one expected hit as with none.
+// With the file's `rays` and `solid_angle_sr` columns each point carries the BRDF that one
+// detected ray of unit weight makes, 1/(rays Ω cos θr) (1/(rays Ω) for the cosine-corrected
+// BRDF), and the fit never weights a point as more certain than that (fit.h). Without it a fit
+// is pulled toward lobes that vanish where the detector happened to see nothing: Cook-Torrance on
+// the vcavity-validation campaign (α = 0.3) gave α = 0.2915 ± 0.0011, ks = 0.963 ± 0.006.
 #include <glm/glm.hpp>
 
 #include <cstddef>
@@ -26,6 +35,7 @@ struct MeasuredPoint {
   glm::dvec3 wi{0, 0, 1}, wo{0, 0, 1};  // sample frame (light and detector at φ − ψ)
   double value = 0;                     // the fitted quantity, 1/sr
   double standard_error = 0;            // its standard uncertainty, 1/sr (0: unknown)
+  double detection_limit = 0;           // the quantity one detected unit-weight ray makes, 1/sr (0: unknown)
   std::size_t line = 0;                 // line in the file (1 = header), 0 when not from a file
 };
 
@@ -52,6 +62,10 @@ MeasurementTable read_results_csv(const std::filesystem::path& file, const std::
 // data of the tests.
 MeasuredPoint measured_point(double theta_i_deg, double phi_i_deg, double theta_r_deg, double phi_r_deg,
                              double sample_rotation_deg, double wavelength_nm, double value, double standard_error);
+
+// 1/(rays Ω cos θr): the BRDF of one detected unit-weight ray (cos_theta_r = 1 for the
+// cosine-corrected BRDF).
+double detection_limit(double rays, double solid_angle_sr, double cos_theta_r);
 
 // Distinct wavelengths of the table, ascending.
 std::vector<double> wavelengths(const MeasurementTable& table);

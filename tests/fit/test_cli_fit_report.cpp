@@ -58,9 +58,10 @@ TEST(CliFit, JsonHasTheModelsBestFirst) {
     EXPECT_GE(model["reduced_chi2"].get<double>(), previous);
     previous = model["reduced_chi2"].get<double>();
   }
-  // A V-groove grating is anisotropic: the anisotropic Ward lobe explains it best.
-  EXPECT_EQ(models[0]["name"], "ward-aniso");
-  EXPECT_EQ(models.back()["name"], "lambert");
+  // A grating reflects into a few directions, which no lobe explains. (Which lobe misses least is
+  // not a property of the sample at 2000 rays per point: its empty detectors are consistent with
+  // any lobe below one expected hit, fit.h.)
+  for (const auto& model : models) EXPECT_GT(model["reduced_chi2"].get<double>(), 10.0) << model["name"];
   EXPECT_EQ(models[1]["parameters"]["eta"], models[2]["parameters"]["eta"]);  // held at gold's index
   EXPECT_TRUE(models[1]["parameter_stderr"]["eta"].is_null());
 }
@@ -71,8 +72,12 @@ TEST(CliFit, WritesTablesAndPlots) {
   const auto run =
       run_gonio("fit " + (run_directory() / "results.csv").string() + " --models lambert,ward --out " + out.string());
   ASSERT_EQ(run.exit_code, 0) << run.output;
-  EXPECT_THAT(read(out / "fit.md"), HasSubstr("| 1 | ward |"));
-  EXPECT_EQ(nlohmann::json::parse(read(out / "fit.json"))["models"].size(), 2u);
+  // Both models miss a grating by far; the table ranks them as fit.json does, best first.
+  const auto models = nlohmann::json::parse(read(out / "fit.json"))["models"];
+  ASSERT_EQ(models.size(), 2u);
+  EXPECT_LE(models[0]["reduced_chi2"].get<double>(), models[1]["reduced_chi2"].get<double>());
+  EXPECT_THAT(read(out / "fit.md"), HasSubstr("| 1 | " + models[0]["name"].get<std::string>() + " |"));
+  EXPECT_THAT(read(out / "fit.md"), HasSubstr("| 2 | " + models[1]["name"].get<std::string>() + " |"));
   EXPECT_TRUE(fs::exists(out / "plots" / "fit_residuals_550nm_rank_1.png"));
   EXPECT_TRUE(fs::exists(out / "plots" / "fit_in_plane_550nm_theta_i_45_phi_i_0_rot_0.png"));
 }

@@ -115,7 +115,9 @@ TEST(VCavityKnownAnswer, CookTorranceRecoversAlphaWithTheIndexFree) {
   const std::complex<double> gold = materials::find_material("Au").index_at(550.0);
   for (const auto& [name, truth] : {std::pair{"eta", gold.real()}, std::pair{"kappa", gold.imag()}}) {
     const double value = fit.value(name), error = fit.standard_error(name);
-    if (std::isfinite(error)) EXPECT_LT(std::abs(value - truth), 4 * error) << name << " " << value << " ± " << error;
+    if (std::isfinite(error)) {
+      EXPECT_LT(std::abs(value - truth), 4 * error) << name << " " << value << " ± " << error;
+    }
   }
 }
 
