@@ -276,6 +276,8 @@ MeasurementResult summary_of(const HemisphereTally& tally) {
   result.cosine_corrected_brdf = tally.reflectance / (2.0 * kPi);
   result.single_bounce_brdf = tally.single_bounce_reflectance / kPi;
   result.multiple_bounce_brdf = tally.multiple_bounce_reflectance / kPi;
+  result.single_bounce_brdf_stderr = tally.single_bounce_reflectance_stderr / kPi;
+  result.multiple_bounce_brdf_stderr = tally.multiple_bounce_reflectance_stderr / kPi;
   result.solid_angle_sr = 2.0 * kPi;
   return result;
 }

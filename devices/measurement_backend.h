@@ -32,6 +32,8 @@ struct MeasurementResult {
   double cosine_corrected_brdf = std::numeric_limits<double>::quiet_NaN();  // Φ_det / (Φ_inc Ω)
   double single_bounce_brdf = std::numeric_limits<double>::quiet_NaN();
   double multiple_bounce_brdf = std::numeric_limits<double>::quiet_NaN();
+  double single_bounce_brdf_stderr = std::numeric_limits<double>::quiet_NaN();
+  double multiple_bounce_brdf_stderr = std::numeric_limits<double>::quiet_NaN();
   double solid_angle_sr = std::numeric_limits<double>::quiet_NaN();  // detector Ω
 };
 
@@ -47,6 +49,8 @@ struct HemisphereTally {
   double reflectance = 0.0, reflectance_stderr = 0.0;  // Φ_hemisphere / Φ_inc
   double single_bounce_reflectance = std::numeric_limits<double>::quiet_NaN();
   double multiple_bounce_reflectance = std::numeric_limits<double>::quiet_NaN();
+  double single_bounce_reflectance_stderr = std::numeric_limits<double>::quiet_NaN();
+  double multiple_bounce_reflectance_stderr = std::numeric_limits<double>::quiet_NaN();
 
   std::size_t cells() const { return std::size_t(theta_bins) * std::size_t(phi_bins); }
   // The bin's projected solid angle Ω_bin <cos θ>_bin (sr), and its centre in degrees.

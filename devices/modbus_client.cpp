@@ -196,6 +196,8 @@ InstrumentStatus InstrumentClient::read_status() {
   s.result.cosine_corrected_brdf = f32(input::cosine_corrected_brdf);
   s.result.single_bounce_brdf = f32(input::single_bounce_brdf);
   s.result.multiple_bounce_brdf = f32(input::multiple_bounce_brdf);
+  s.result.single_bounce_brdf_stderr = f32(input::single_bounce_brdf_stderr);
+  s.result.multiple_bounce_brdf_stderr = f32(input::multiple_bounce_brdf_stderr);
   s.result.solid_angle_sr = f32(input::solid_angle_sr);
   s.measurement_count = decode_u32(r.data() + input::measurement_count.address);
   s.result_seed = decode_u32(r.data() + input::result_seed.address);

@@ -89,6 +89,8 @@ void RegisterBank::input_image(std::uint16_t* image) const {
   put(image, input::cosine_corrected_brdf, s.result.cosine_corrected_brdf);
   put(image, input::single_bounce_brdf, s.result.single_bounce_brdf);
   put(image, input::multiple_bounce_brdf, s.result.multiple_bounce_brdf);
+  put(image, input::single_bounce_brdf_stderr, s.result.single_bounce_brdf_stderr);
+  put(image, input::multiple_bounce_brdf_stderr, s.result.multiple_bounce_brdf_stderr);
   put(image, input::solid_angle_sr, s.result.solid_angle_sr);
   put(image, input::simulated_clock_ms, std::fmod(std::floor(s.simulated_time_s * 1000.0), 4294967296.0));
   const auto [wl_min, wl_max] = instrument_.wavelength_range_nm();

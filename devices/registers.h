@@ -85,13 +85,18 @@ constexpr Register result_seed{RegisterTable::input, 34, RegisterType::u32, "res
 constexpr Register result_kind{RegisterTable::input, 36, RegisterType::u16, "result_kind"};
 constexpr Register tally_theta_bins{RegisterTable::input, 37, RegisterType::u16, "tally_theta_bins"};
 constexpr Register tally_phi_bins{RegisterTable::input, 38, RegisterType::u16, "tally_phi_bins"};
+// Standard uncertainties of the single- and multiple-bounce parts (the replicate spread of each).
+constexpr Register single_bounce_brdf_stderr{RegisterTable::input, 39, RegisterType::f32, "single_bounce_brdf_stderr"};
+constexpr Register multiple_bounce_brdf_stderr{RegisterTable::input, 41, RegisterType::f32,
+                                               "multiple_bounce_brdf_stderr"};
 
 inline constexpr std::array all{status, alarm_code, light_theta_actual, light_phi_actual, detector_theta_actual,
                                 detector_phi_actual, sample_rotation_actual, detector_signal, brdf, brdf_stderr,
                                 measurement_count, cosine_corrected_brdf, single_bounce_brdf,
                                 multiple_bounce_brdf, solid_angle_sr, simulated_clock_ms, wavelength_min_nm,
-                                wavelength_max_nm, result_seed, result_kind, tally_theta_bins, tally_phi_bins};
-inline constexpr std::uint16_t table_size = 39;  // the status block: one FC04 read (≤ 125)
+                                wavelength_max_nm, result_seed, result_kind, tally_theta_bins, tally_phi_bins,
+                                single_bounce_brdf_stderr, multiple_bounce_brdf_stderr};
+inline constexpr std::uint16_t table_size = 43;  // the status block: one FC04 read (≤ 125)
 }  // namespace input
 
 // The hemispherical tally block (input registers, FC04, outside input::table_size): cell

@@ -71,6 +71,8 @@ MeasurementResult TracerBackend::measure(const MeasurementRequest& request) {
   result.cosine_corrected_brdf = reading.cosine_corrected_brdf.value;
   result.single_bounce_brdf = reading.single_bounce_brdf.value;
   result.multiple_bounce_brdf = reading.multiple_bounce_brdf.value;
+  result.single_bounce_brdf_stderr = reading.single_bounce_brdf.standard_error;
+  result.multiple_bounce_brdf_stderr = reading.multiple_bounce_brdf.standard_error;
   result.solid_angle_sr = reading.solid_angle_sr;
   return result;
 }
@@ -131,8 +133,12 @@ HemisphereTally TracerBackend::measure_hemisphere(const MeasurementRequest& requ
   const measurement::Estimate reflectance = bin_estimate(trace, per_replicate, all);
   tally.reflectance = reflectance.value;
   tally.reflectance_stderr = reflectance.standard_error;
-  tally.single_bounce_reflectance = bin_estimate(trace, per_replicate, single).value;
-  tally.multiple_bounce_reflectance = bin_estimate(trace, per_replicate, multiple).value;
+  const measurement::Estimate single_bounce = bin_estimate(trace, per_replicate, single);
+  const measurement::Estimate multiple_bounce = bin_estimate(trace, per_replicate, multiple);
+  tally.single_bounce_reflectance = single_bounce.value;
+  tally.single_bounce_reflectance_stderr = single_bounce.standard_error;
+  tally.multiple_bounce_reflectance = multiple_bounce.value;
+  tally.multiple_bounce_reflectance_stderr = multiple_bounce.standard_error;
   return tally;
 }
 

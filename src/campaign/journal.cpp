@@ -84,6 +84,8 @@ nlohmann::json to_json(const PointResult& r) {
           {"cosine_corrected_brdf", number(r.cosine_corrected_brdf)},
           {"single_bounce_brdf", number(r.single_bounce_brdf)},
           {"multiple_bounce_brdf", number(r.multiple_bounce_brdf)},
+          {"single_bounce_brdf_stderr", number(r.single_bounce_brdf_stderr)},
+          {"multiple_bounce_brdf_stderr", number(r.multiple_bounce_brdf_stderr)},
           {"solid_angle_sr", number(r.solid_angle_sr)},
           {"rays", r.rays},
           {"time", r.time_unix_s},
@@ -99,6 +101,8 @@ PointResult point_result_from_json(const nlohmann::json& record) {
   r.cosine_corrected_brdf = number_or_nan(record, "cosine_corrected_brdf");
   r.single_bounce_brdf = number_or_nan(record, "single_bounce_brdf");
   r.multiple_bounce_brdf = number_or_nan(record, "multiple_bounce_brdf");
+  r.single_bounce_brdf_stderr = number_or_nan(record, "single_bounce_brdf_stderr");  // NaN in older journals
+  r.multiple_bounce_brdf_stderr = number_or_nan(record, "multiple_bounce_brdf_stderr");
   r.solid_angle_sr = number_or_nan(record, "solid_angle_sr");
   r.rays = record.at("rays").get<std::uint64_t>();
   r.time_unix_s = record.at("time").get<double>();

@@ -30,6 +30,8 @@ struct PointResult {
   double cosine_corrected_brdf = std::numeric_limits<double>::quiet_NaN();  // brdf·cos θr, 1/sr
   double single_bounce_brdf = std::numeric_limits<double>::quiet_NaN();     // 1/sr
   double multiple_bounce_brdf = std::numeric_limits<double>::quiet_NaN();   // 1/sr
+  double single_bounce_brdf_stderr = std::numeric_limits<double>::quiet_NaN();    // 1/sr
+  double multiple_bounce_brdf_stderr = std::numeric_limits<double>::quiet_NaN();  // 1/sr
   double solid_angle_sr = std::numeric_limits<double>::quiet_NaN();         // detector Ω
   std::uint64_t rays = 0;
   double time_unix_s = 0.0;        // when the result was read

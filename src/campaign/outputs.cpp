@@ -157,7 +157,7 @@ const std::vector<std::string>& results_csv_columns() {
   static const std::vector<std::string> columns{
       "theta_i",     "phi_i",       "theta_r",        "phi_r",   "sample_rotation", "wavelength_nm",
       "brdf",        "brdf_stderr", "cosine_corrected_brdf", "single_bounce_brdf", "multiple_bounce_brdf",
-      "solid_angle_sr", "rays",     "status"};
+      "single_bounce_brdf_stderr", "multiple_bounce_brdf_stderr", "solid_angle_sr", "rays", "status"};
   return columns;
 }
 
@@ -172,13 +172,14 @@ std::string results_csv(const Plan& plan, const std::map<std::size_t, PointResul
     const Geometry& g = point.geometry;
     const bool ok = !point.skip_reason && result->status == "ok";
     auto measured = [&](double PointResult::*field) { return ok ? number_text(result->*field) : std::string(); };
-    csv += fmt::format("{},{},{},{},{},{},{},{},{},{},{},{},{},{}\n", number_text(g.theta_i_deg),
+    csv += fmt::format("{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}\n", number_text(g.theta_i_deg),
                        number_text(g.phi_i_deg), number_text(g.theta_r_deg), number_text(g.phi_r_deg),
                        number_text(g.sample_rotation_deg), number_text(g.wavelength_nm), measured(&PointResult::brdf),
                        measured(&PointResult::brdf_stderr), measured(&PointResult::cosine_corrected_brdf),
                        measured(&PointResult::single_bounce_brdf), measured(&PointResult::multiple_bounce_brdf),
-                       measured(&PointResult::solid_angle_sr), result && !point.skip_reason ? result->rays : 0,
-                       csv_field(status_of(point, result)));
+                       measured(&PointResult::single_bounce_brdf_stderr),
+                       measured(&PointResult::multiple_bounce_brdf_stderr), measured(&PointResult::solid_angle_sr),
+                       result && !point.skip_reason ? result->rays : 0, csv_field(status_of(point, result)));
   }
   return csv;
 }
@@ -240,6 +241,8 @@ std::string run_record(const Campaign& campaign, const Plan& plan, const Journal
         {"cosine_corrected_brdf", key("number", "instrument:detector_signal", "1/sr")},
         {"single_bounce_brdf", key("number", "measurement:single_bounce", "1/sr")},
         {"multiple_bounce_brdf", key("number", "measurement:multiple_bounce", "1/sr")},
+        {"single_bounce_brdf_stderr", key("number", "measurement:single_bounce", "1/sr")},
+        {"multiple_bounce_brdf_stderr", key("number", "measurement:multiple_bounce", "1/sr")},
         {"solid_angle_sr", key("number", "instrument:detector_aperture_deg", "sr")},
         {"rays", key("integer", "instrument:rays_per_exposure", "")},
         {"status", key("string", "campaign:runner", "")}}}};
@@ -269,6 +272,8 @@ std::string run_record(const Campaign& campaign, const Plan& plan, const Journal
                  {"cosine_corrected_brdf", value(&PointResult::cosine_corrected_brdf)},
                  {"single_bounce_brdf", value(&PointResult::single_bounce_brdf)},
                  {"multiple_bounce_brdf", value(&PointResult::multiple_bounce_brdf)},
+                 {"single_bounce_brdf_stderr", value(&PointResult::single_bounce_brdf_stderr)},
+                 {"multiple_bounce_brdf_stderr", value(&PointResult::multiple_bounce_brdf_stderr)},
                  {"solid_angle_sr", value(&PointResult::solid_angle_sr)},
                  {"rays", measured ? result->rays : 0},
                  {"status", status_of(point, result)}};

@@ -144,7 +144,8 @@ MeasurementTable read_results_csv(const std::filesystem::path& file, const std::
     const double cos_theta_r = std::cos(radians_from_degrees(theta_r));
     const bool cosine_corrected = quantity == "cosine_corrected_brdf";
     double sigma = brdf_stderr;
-    if (quantity != "brdf" && column_of.count(quantity + "_stderr")) {
+    const auto own_stderr = column_of.find(quantity + "_stderr");  // empty in runs journaled before it existed
+    if (quantity != "brdf" && own_stderr != column_of.end() && !fields[own_stderr->second].empty()) {
       sigma = number(quantity + "_stderr");
       if (sigma < 0)
         throw std::runtime_error(fmt::format("{}:{}: column {}_stderr: negative value {}", name, line_number, quantity, sigma));

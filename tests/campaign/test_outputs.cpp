@@ -82,8 +82,9 @@ TEST_F(OutputsTest, CsvColumnsAreExactlyTheDocumentedOnes) {
   const std::string csv = results_csv(plan_, {});
   EXPECT_EQ(csv.substr(0, csv.find('\n')),
             "theta_i,phi_i,theta_r,phi_r,sample_rotation,wavelength_nm,brdf,brdf_stderr,cosine_corrected_brdf,"
-            "single_bounce_brdf,multiple_bounce_brdf,solid_angle_sr,rays,status");
-  EXPECT_EQ(results_csv_columns().size(), 14u);
+            "single_bounce_brdf,multiple_bounce_brdf,single_bounce_brdf_stderr,multiple_bounce_brdf_stderr,"
+            "solid_angle_sr,rays,status");
+  EXPECT_EQ(results_csv_columns().size(), 16u);
 }
 
 TEST_F(OutputsTest, CsvRowsAndStatuses) {
@@ -105,7 +106,7 @@ TEST_F(OutputsTest, CsvRowsAndStatuses) {
       ++failed;
       EXPECT_THAT(line, HasSubstr(",,,,,,,0,\"failed:alarm 4, measurement failed\""));
     } else {
-      EXPECT_EQ(std::count(line.begin(), line.end(), ','), 13) << line;
+      EXPECT_EQ(std::count(line.begin(), line.end(), ','), 15) << line;
       EXPECT_THAT(line, ::testing::EndsWith(",ok"));
     }
   }

@@ -142,7 +142,7 @@ TEST(ModbusServer, ExceptionsIllegalFunctionAndAddress) {
   // Unmapped: the hole after the extras, past the end of both tables.
   EXPECT_EQ(RawClient::exception_of(modbus_read_registers(c.ctx, 23, 1, r)), kIllegalAddress);
   EXPECT_EQ(RawClient::exception_of(modbus_read_registers(c.ctx, 105, 1, r)), kIllegalAddress);
-  EXPECT_EQ(RawClient::exception_of(modbus_read_input_registers(c.ctx, 39, 1, r)), kIllegalAddress);
+  EXPECT_EQ(RawClient::exception_of(modbus_read_input_registers(c.ctx, input::table_size, 1, r)), kIllegalAddress);
   EXPECT_EQ(RawClient::exception_of(modbus_read_input_registers(c.ctx, 999, 1, r)), kIllegalAddress);
   EXPECT_EQ(RawClient::exception_of(modbus_read_registers(c.ctx, 17, 8, r)), kIllegalAddress);  // runs into 23
   EXPECT_EQ(RawClient::exception_of(modbus_write_register(c.ctx, 50, 1)), kIllegalAddress);
@@ -299,7 +299,7 @@ TEST(ModbusServer, FaultInjection) {
     FAIL();
   } catch (const ConnectionError& e) {
     EXPECT_NE(std::string(e.what()).find("no answer within 200 ms"), std::string::npos) << e.what();
-    EXPECT_NE(std::string(e.what()).find("input registers 0-38"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("input registers 0-" + std::to_string(input::table_size - 1)), std::string::npos) << e.what();
   }
   EXPECT_TRUE(client.read_status().homed());
   // A delayed reply (within the timeout) arrives late but intact.
