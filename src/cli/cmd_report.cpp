@@ -9,11 +9,13 @@
 #include "fit/fit.h"
 #include "fit/fit_output.h"
 #include "fit/measurement_table.h"
+#include "geometry/microsurface.h"
 #include "io/files.h"
 
 #include <fmt/format.h>
 #include <sys/wait.h>
 
+#include <algorithm>
 #include <array>
 #include <cmath>
 #include <cstdio>
@@ -35,7 +37,7 @@ struct ReportOptions {
   std::string models;
   int starts = 8;
   bool no_validation = false;
-  std::uint64_t validation_rays = 400000;  // at 1e5 the dimmest scored readings have too few hits for replicate error bars (mean z² 2.3)
+  std::uint64_t validation_rays = 400000;  // 1e5 passes too; 4e5 halves the validation's error bars in ~20 s
   bool no_convergence = false;
   std::string convergence_case;
   std::string convergence_budgets;
@@ -195,6 +197,39 @@ std::string multiple_bounce_section(const fit::FitReport& single, const fit::Fit
   return text;
 }
 
+// Issue 7 §2 for a V-cavity sample with known D and α: the single-bounce BRDF is exactly
+// Cook-Torrance with the V-cavity G (Heitz 2014), so the fits of the models with that D and G must
+// give back α within their reported uncertainty. "" for any other sample or without a known
+// material (an unknown index would leave F to the fit).
+std::string known_answer_section(const std::string& spec, const std::string& material, const fit::FitReport& single) {
+  if (spec.rfind("vcavity:", 0) != 0 || material.empty()) return "";
+  const geometry::Microsurface surface = geometry::make_microsurface(spec);
+  if (!surface.distribution || !surface.distribution->is_isotropic()) return "";
+  const std::string distribution = surface.distribution->name();
+  const double true_alpha = surface.distribution->alpha_x();
+  const std::vector<std::string> labels = {"cook-torrance(distribution=" + distribution + ", fresnel=exact)",
+                                           "microfacet(distribution=" + distribution + ", masking=vcavity)"};
+  std::string text = fmt::format(
+      "The sample is Heitz's V-cavity ensemble with the {} distribution, α = {}, and its material ({}) is known: its "
+      "single-bounce BRDF is exactly Cook-Torrance with the V-cavity G, so these fits to `single_bounce_brdf` must "
+      "give back α within their reported uncertainty (|z| < 3).\n\n"
+      "| λ (nm) | model | fitted α | true α | z | χ²_ν | recovered |\n|---|---|---|---|---|---|---|\n",
+      distribution, true_alpha, material);
+  int rows = 0;
+  for (const auto& wavelength : single.wavelengths)
+    for (const auto& fit : wavelength.fits)
+      if (std::find(labels.begin(), labels.end(), fit.label) != labels.end()) {
+        const double alpha = fit.value("alpha"), sigma = fit.standard_error("alpha");
+        const double z = (alpha - true_alpha) / sigma;
+        text += fmt::format("| {} | {} | {:.5g} ± {:.2g} | {} | {:+.2f} | {:.3g} | {} |\n", wavelength.wavelength_nm,
+                            fit.label, alpha, sigma, true_alpha, z, fit.reduced_chi2,
+                            std::isfinite(z) && std::abs(z) < 3.0 ? "yes" : "**no**");
+        ++rows;
+      }
+  if (rows == 0) text += "| | (neither model was among the fitted `--models`) | | | | | |\n";
+  return text + "\n";
+}
+
 int write_report(const ReportOptions& options) {
   const fs::path run_dir = options.run_dir;
   const fs::path report_file = options.out.empty() ? run_dir / "report" / "report.md" : fs::path(options.out);
@@ -286,6 +321,8 @@ int write_report(const ReportOptions& options) {
   md += "### All bounces (`brdf`)\n\n" + fit_section(fit_all, all_bounces, report_dir / "fit", "fit");
   md += "### Single bounce (`single_bounce_brdf`)\n\n" +
         fit_section(fit_single, single_bounce, report_dir / "fit-single-bounce", "fit-single-bounce");
+  const std::string known_answer = known_answer_section(spec, material, fit_single);
+  if (!known_answer.empty()) md += "### Known answer: α from the single-bounce data\n\n" + known_answer;
   md += "### How far each model is once multiple bounces are included\n\n" + multiple_bounce_section(fit_single, fit_all);
 
   // The campaign's own plots.
