@@ -118,6 +118,7 @@ Throughput run_bare(const BareScene& bare, const TraceTarget& target, const glm:
   const glm::dvec2 period = scene.period();
   const double epsilon = kBareTnearRelative * scene.scale();
   const EntryStrata strata = default_entry_strata(scene, paths);
+  const glm::dvec3 common_direction = glm::normalize(target.frame.scene_from_sample * -wi);
   const std::size_t block_size = 4096, blocks = (paths + block_size - 1) / block_size;
   std::vector<std::uint64_t> escaped(blocks), queries(blocks);
   const std::clock_t cpu_start = std::clock();
@@ -132,13 +133,15 @@ Throughput run_bare(const BareScene& bare, const TraceTarget& target, const glm:
 #endif
       RTCIntersectContext context;
       rtcInitIntersectContext(&context);
+      RayFrame cavity;
       for (std::size_t block = range.begin(); block < range.end(); ++block) {
         std::uint64_t block_escaped = 0, block_queries = 0;
         const std::uint64_t end = std::min<std::uint64_t>(paths, (block + 1) * block_size);
         for (std::uint64_t ray = block * block_size; ray < end; ++ray) {
           RayRandomStream random(1, ray);
-          const RayFrame frame = target.frame_per_ray ? target.frame_per_ray({random.uniform(), random.uniform()}) : target.frame;
-          glm::dvec3 d = glm::normalize(frame.scene_from_sample * -wi);
+          if (target.frame_per_ray) cavity = target.frame_per_ray({random.uniform(), random.uniform()});
+          const RayFrame& frame = target.frame_per_ray ? cavity : target.frame;
+          glm::dvec3 d = target.frame_per_ray ? glm::normalize(frame.scene_from_sample * -wi) : common_direction;
           const double jitter_x = random.uniform();
           const glm::dvec2 u = strata.point(ray, {jitter_x, random.uniform()});
           glm::dvec3 p(lower.x + u.x * (upper.x - lower.x), lower.y + u.y * (upper.y - lower.y), scene.start_height());
@@ -206,11 +209,12 @@ Throughput run_bare_stream(const BareScene& bare, const TraceTarget& target, con
   const glm::dvec3 lower = scene.lower(), upper = scene.upper();
   const double epsilon = kBareTnearRelative * scene.scale();
   const EntryStrata strata = default_entry_strata(scene, paths);
+  const glm::dvec3 common_direction = glm::normalize(target.frame.scene_from_sample * -wi);
   const std::size_t blocks = (paths + batch - 1) / batch;
   std::vector<std::uint64_t> escaped(blocks), queries(blocks);
-  struct Path {
+  struct Path {  // small, since the live paths are compacted after every pass
     glm::dvec3 p, d;
-    RayFrame frame;
+    std::uint32_t slot;  // its V-cavity frame: frames[slot]
     int bounces;
   };
   const std::clock_t cpu_start = std::clock();
@@ -224,6 +228,7 @@ Throughput run_bare_stream(const BareScene& bare, const TraceTarget& target, con
       _MM_SET_DENORMALS_ZERO_MODE(_MM_DENORMALS_ZERO_ON);
 #endif
       std::vector<Path> live(batch);
+      std::vector<RayFrame> frames(target.frame_per_ray ? batch : 0);
       std::vector<RTCRayHit> rays(batch);
       std::vector<double> t_exits(batch);
       std::vector<int> exit_axes(batch);
@@ -233,9 +238,14 @@ Throughput run_bare_stream(const BareScene& bare, const TraceTarget& target, con
         std::size_t count = 0;
         for (std::uint64_t ray = first; ray < end; ++ray) {
           RayRandomStream random(1, ray);
-          Path& path = live[count++];
-          path.frame = target.frame_per_ray ? target.frame_per_ray({random.uniform(), random.uniform()}) : target.frame;
-          path.d = glm::normalize(path.frame.scene_from_sample * -wi);
+          Path& path = live[count];
+          path.slot = static_cast<std::uint32_t>(count++);
+          if (target.frame_per_ray) {
+            frames[path.slot] = target.frame_per_ray({random.uniform(), random.uniform()});
+            path.d = glm::normalize(frames[path.slot].scene_from_sample * -wi);
+          } else {
+            path.d = common_direction;
+          }
           const double jitter_x = random.uniform();
           const glm::dvec2 u = strata.point(ray, {jitter_x, random.uniform()});
           path.p = {lower.x + u.x * (upper.x - lower.x), lower.y + u.y * (upper.y - lower.y), scene.start_height()};
@@ -289,12 +299,13 @@ Throughput run_bare_stream(const BareScene& bare, const TraceTarget& target, con
               path.p += double(query.ray.tfar) * path.d;
               glm::dvec3 n = glm::normalize(glm::dvec3(query.hit.Ng_x, query.hit.Ng_y, query.hit.Ng_z));
               if (glm::dot(n, path.d) > 0.0) n = -n;
-              if (path.frame.orthonormal) {
+              const RayFrame& frame = target.frame_per_ray ? frames[path.slot] : target.frame;
+              if (frame.orthonormal) {
                 path.d = glm::normalize(reflect_about(-path.d, n));
               } else {
-                const glm::dvec3 ds = glm::normalize(path.frame.sample_from_scene * path.d);
-                const glm::dvec3 ns = glm::normalize(path.frame.sample_normal_from_scene * n);
-                path.d = glm::normalize(path.frame.scene_from_sample * reflect_about(-ds, ns));
+                const glm::dvec3 ds = glm::normalize(frame.sample_from_scene * path.d);
+                const glm::dvec3 ns = glm::normalize(frame.sample_normal_from_scene * n);
+                path.d = glm::normalize(frame.scene_from_sample * reflect_about(-ds, ns));
               }
               if (++path.bounces < 1000) live[kept++] = path;
               continue;
