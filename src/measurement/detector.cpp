@@ -16,7 +16,8 @@ Detector::Detector(DetectorPosition position, double aperture_half_angle_deg)
                                 " deg is outside (0, 10]");
   direction_ = direction_from_degrees(position.theta_deg, position.phi_deg);
   const double beta = radians_from_degrees(aperture_half_angle_deg);
-  cos_half_angle_ = std::cos(beta);
+  const double s = std::sin(0.5 * beta);
+  chord_squared_ = 4.0 * s * s;
   solid_angle_sr_ = detector_solid_angle_sr(beta);
 }
 

@@ -30,14 +30,21 @@ class Detector {
   double solid_angle_sr() const { return solid_angle_sr_; }
   double cos_theta_r() const { return direction_.z; }
 
-  // True if an escaping ray of unit direction w enters the aperture.
-  bool accepts(const glm::dvec3& w) const { return glm::dot(w, direction_) >= cos_half_angle_; }
+  // True if an escaping ray of unit direction w enters the aperture: |w − d|² ≤ 4 sin²(β/2), the
+  // chord form of w·d ≥ cos β. The dot-product form compares against 1 − cos β ≈ β²/2, so a unit
+  // vector stored in float (|w| = 1 ± 6e-8) shifted the accepted solid angle by ~1e-4 of itself
+  // at β = 1.5° and left a systematic error of 3e-5 under every Sobol error bar. w must be unit
+  // in double (normalize a float direction first).
+  bool accepts(const glm::dvec3& w) const {
+    const glm::dvec3 chord = w - direction_;
+    return glm::dot(chord, chord) <= chord_squared_;
+  }
 
  private:
   DetectorPosition position_;
   double aperture_half_angle_deg_;
   glm::dvec3 direction_;
-  double cos_half_angle_;
+  double chord_squared_;
   double solid_angle_sr_;
 };
 

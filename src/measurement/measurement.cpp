@@ -238,7 +238,7 @@ std::vector<DetectorReading> read_detectors(const LightPositionTrace& trace, con
   for (const EscapedRays& replicate : trace.replicates) {
     std::vector<DetectorSums> sums(detectors.size() * wavelengths);
     for (std::size_t e = 0; e < replicate.directions.size(); ++e) {
-      const glm::dvec3 direction(replicate.directions[e]);
+      const glm::dvec3 direction = glm::normalize(glm::dvec3(replicate.directions[e]));  // unit in double
       const bool single = replicate.bounces[e] == 1;
       for (std::size_t d = 0; d < detectors.size(); ++d) {
         if (!detectors[d].accepts(direction)) continue;
