@@ -15,6 +15,7 @@
 #include <chrono>
 #include <cmath>
 #include <limits>
+#include <optional>
 #include <stdexcept>
 
 namespace gonio::fit {
@@ -262,16 +263,45 @@ ModelFit fit_model(const models::BrdfModel& model, const MeasurementTable& table
   problem.residuals(best, r.data());
   double best_chi2 = sum_of_squares(r);
   std::vector<double> start_chi2;
-  const int starts =
+  // A free complex index has a metal basin and a dielectric one that Halton points over the
+  // (η, κ) box find only by luck (12 starts put gold's V-cavity data at η = 16.8, κ = 0 with
+  // χ²_ν 0.82 against 0.56 at gold): the defaults with the index of each catalogued metal at the
+  // data's wavelength, and of glass, are starts too.
+  std::vector<std::vector<double>> index_starts;
+  const auto free_slot = [&](const std::string& name) -> std::optional<std::size_t> {
+    for (std::size_t j = 0; j < problem.free.size(); ++j)
+      if (specs[problem.free[j]].name == name) return j;
+    return std::nullopt;
+  };
+  if (const auto eta = free_slot("eta"), kappa = free_slot("kappa"); eta && kappa) {
+    std::vector<std::complex<double>> indices = {{1.5, 0.0}};
+    const double wavelength = table.points.empty() ? 0.0 : table.points.front().wavelength_nm;
+    for (const std::string& name : materials::available_materials()) {
+      const auto& material = materials::find_material(name);
+      if (wavelength >= material.min_wavelength_nm() && wavelength <= material.max_wavelength_nm())
+        indices.push_back(material.index_at(wavelength));
+    }
+    for (const auto& index : indices) {
+      std::vector<double> start = problem.base;
+      start[problem.free[*eta]] = index.real();
+      start[problem.free[*kappa]] = index.imag();
+      index_starts.push_back(start);
+    }
+  }
+  const int halton_starts =
       problem.free.empty() ? 1 : std::max({1, options.starts, 4 * static_cast<int>(problem.free.size())});
+  const int starts = halton_starts + static_cast<int>(index_starts.size());
   for (int s = 0; s < starts && !problem.free.empty(); ++s) {
     LeastSquaresFunctor functor(problem);
     Eigen::VectorXd x(problem.free.size());
     for (std::size_t j = 0; j < problem.free.size(); ++j) {
       const auto& coordinate = problem.coordinates[j];
-      x[j] = s == 0 ? coordinate.to_x(problem.base[problem.free[j]])
-                    : coordinate.to_x(coordinate.from_unit(
-                          0.02 + 0.96 * radical_inverse(static_cast<unsigned>(s), kPrimes[j % 10])));
+      if (s >= halton_starts)
+        x[j] = coordinate.to_x(index_starts[static_cast<std::size_t>(s - halton_starts)][problem.free[j]]);
+      else
+        x[j] = s == 0 ? coordinate.to_x(problem.base[problem.free[j]])
+                      : coordinate.to_x(coordinate.from_unit(
+                            0.02 + 0.96 * radical_inverse(static_cast<unsigned>(s), kPrimes[j % 10])));
     }
     Eigen::LevenbergMarquardt<LeastSquaresFunctor> solver(functor);
     solver.setMaxfev(options.max_function_evaluations);
@@ -469,7 +499,7 @@ std::string metric_description(const FitOptions& options) {
       "over points with f_data > 0; reduced χ² = χ²/(N − free parameters). Uncertainties: covariance (JᵀJ)⁻¹ · "
       "max(1, reduced χ²), J = ∂(e/s)/∂p at the optimum; none for parameters fixed, at a bound or not constrained. "
       "Solver: Levenberg-Marquardt (Eigen, MINPACK) on logistic-bounded parameters, max({}, 4 × free parameters) "
-      "starts per model (defaults + Halton).",
+      "starts per model (defaults + Halton), and with a free index one more per catalogued metal and glass.",
       options.log_sigma_floor, options.starts);
 }
 

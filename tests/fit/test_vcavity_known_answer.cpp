@@ -45,11 +45,16 @@ SimulatedTables simulate(std::uint64_t rays) {
     settings.wavelengths_nm = {550.0};
     for (const auto& reading : measurement::measure(fixture.sample, settings).readings) {
       const double theta_r = reading.position.theta_deg, phi_r = reading.position.phi_deg;
-      tables.single_bounce.points.push_back(fit::measured_point(theta_i, 0, theta_r, phi_r, 0, 550,
-                                                                reading.single_bounce_brdf.value,
-                                                                reading.single_bounce_brdf.standard_error));
-      tables.all_bounces.points.push_back(
-          fit::measured_point(theta_i, 0, theta_r, phi_r, 0, 550, reading.brdf.value, reading.brdf.standard_error));
+      // A detector that saw nothing is as uncertain as one detected ray (fit/measurement_table.h).
+      const double limit = fit::detection_limit(static_cast<double>(rays), reading.solid_angle_sr,
+                                                std::cos(radians_from_degrees(theta_r)));
+      auto point = [&](const measurement::Estimate& f) {
+        fit::MeasuredPoint p = fit::measured_point(theta_i, 0, theta_r, phi_r, 0, 550, f.value, f.standard_error);
+        p.detection_limit = limit;
+        return p;
+      };
+      tables.single_bounce.points.push_back(point(reading.single_bounce_brdf));
+      tables.all_bounces.points.push_back(point(reading.brdf));
     }
   };
   for (double theta_i : {0.0, 30.0, 60.0}) {
