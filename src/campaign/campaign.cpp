@@ -184,6 +184,9 @@ nlohmann::json json_from_toml(const toml::node& node) {
 // The microsurface kinds of geometry/microsurface.h; the full SPEC is checked by the tracer.
 const std::set<std::string> kSampleKinds{"flat",    "lambertian", "vgroove",  "vcavity",
                                          "pyramids", "crossed",   "gaussian", "mesh"};
+// The kinds whose BRDF depends on the azimuth of the light, not only on φo − φi: gratings and
+// pyramid arrays. A MERL table (one tally per θi, light at φ = 0) cannot hold them.
+const std::set<std::string> kAnisotropicKinds{"vgroove", "pyramids", "crossed"};
 const std::set<std::string> kMaterials{"Au", "Ag", "Cu", "Al", "none"};
 
 Sample read_sample(const Reader& reader, const toml::table& root) {
@@ -384,6 +387,12 @@ Scan read_scan(const Reader& reader, const toml::node& node, std::size_t number,
     scan.definition = s;
   } else if (scan.type == "merl") {
     reader.check_keys(table, with_light({"theta_o_bins", "phi_o_bins"}), where);
+    const std::string kind = sample.spec.substr(0, sample.spec.find(':'));
+    if (kAnisotropicKinds.count(kind))
+      reader.fail(type_node, fmt::format("a merl scan needs an isotropic sample, and '{}' (the sample spec at line {}) "
+                                         "reflects according to the light's azimuth; a MERL table depends on φo − φi "
+                                         "only (use vcavity, gaussian, flat or lambertian)",
+                                         kind, sample.spec_line));
     MerlScan s;
     s.light = read_light(reader, table, line, sample, where);
     const toml::node* theta_bins = table.get("theta_o_bins");

@@ -18,7 +18,7 @@ const std::filesystem::path kFile = "bad.toml";
 
 const std::string kHeader = R"(rays_per_point = 1000
 [sample]
-spec = "vgroove:distribution=beckmann,alpha=0.3"
+spec = "vcavity:distribution=beckmann,alpha=0.3"
 material = "Au"
 )";  // lines 1-4
 
@@ -162,6 +162,11 @@ TEST(CampaignFile, OutOfRangeValuesAreErrorsWithTheirLine) {
   expect_error("rays_per_point = 0\n", 1, "'rays_per_point' = 0 is out of range [1, 4294967295]");
   expect_error("rays_per_point = -5\n", 1, "out of range");
   expect_error(kHeader + "[[scan]]\ntype = \"merl\"\ntheta_i = 0\nrays_per_point = 0\n", 8, "out of range");
+  // A MERL table is isotropic: a grating or a pyramid array cannot fill one.
+  for (const char* kind : {"vgroove:angle=30", "pyramids:angle=20", "crossed:angle=20"})
+    expect_error(std::string("rays_per_point = 10\n[sample]\nspec = \"") + kind +
+                     "\"\nmaterial = \"Au\"\n[[scan]]\ntype = \"merl\"\ntheta_i = 0\n",
+                 6, "a merl scan needs an isotropic sample");
   expect_error(kHeader + "wavelengths_nm = [550, -3]\n" + scan, 5, "'wavelengths_nm' = -3");
   expect_error(kHeader + "[[scan]]\ntype = \"grid\"\ntheta_i = {start = 0, stop = 10, step = -5}\ntheta_r = 0\n", 7,
                "does not lead");

@@ -53,7 +53,7 @@ std::string parse_error(const std::string& text, const fs::path& file = "merl-er
   return "(no error)";
 }
 
-const std::string kHead = "rays_per_point = 100\n[sample]\nspec = \"vgroove\"\nmaterial = \"Au\"\n";
+const std::string kHead = "rays_per_point = 100\n[sample]\nspec = \"vcavity\"\nmaterial = \"Au\"\n";
 
 }  // namespace
 
@@ -68,7 +68,7 @@ TEST(MerlChannels, ThreeWavelengthsAreRgbLongestRedOneIsGrey) {
   EXPECT_EQ(channels(kHead + "wavelengths_nm = [600]\n[[scan]]\ntype = \"merl\"\ntheta_i = [0]\n"),
             (std::array<double, 3>{600, 600, 600}));
   // F = 1 (no material): grey whatever the count, from the first wavelength.
-  EXPECT_EQ(channels("rays_per_point = 100\n[sample]\nspec = \"vgroove\"\nwavelengths_nm = [500, 600]\n"
+  EXPECT_EQ(channels("rays_per_point = 100\n[sample]\nspec = \"vcavity\"\nwavelengths_nm = [500, 600]\n"
                      "[[scan]]\ntype = \"merl\"\ntheta_i = [0]\n"),
             (std::array<double, 3>{500, 500, 500}));
   const MerlScan defaults = std::get<MerlScan>(
@@ -192,7 +192,7 @@ TEST(MerlCampaign, DenseTableAgreesWithDirectReadings) {
 // an uninterrupted run with the same seed.
 TEST(MerlCampaign, KilledMerlScanResumesToTheSameTable) {
   const fs::path dir = fresh_directory("resume");
-  const fs::path file = write_merl_campaign(dir, 40, "vgroove:distribution=beckmann,alpha=0.3", 5000, "[550]");  // grey, 5 points; motors at 40×
+  const fs::path file = write_merl_campaign(dir, 40, "vcavity:distribution=beckmann,alpha=0.3", 5000, "[550]");  // grey, 5 points; motors at 40×
   const Campaign campaign = load_campaign(file);
   RunOptions whole;
   whole.output_directory = dir / "whole";

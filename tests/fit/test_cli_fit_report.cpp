@@ -1,5 +1,5 @@
 // gonio fit and gonio report end to end on a small real campaign run (tests/campaign/small.toml:
-// a gold V-groove grating, every scan type, a skipped point and failed hemispherical points):
+// a gold V-cavity ensemble, every scan type, a skipped point and failed hemispherical points):
 // the --json shape, bad input as exit status 2 with the file:line, and a report.md with every
 // section and only image links that exist.
 #include "common/run_gonio.h"
@@ -58,10 +58,8 @@ TEST(CliFit, JsonHasTheModelsBestFirst) {
     EXPECT_GE(model["reduced_chi2"].get<double>(), previous);
     previous = model["reduced_chi2"].get<double>();
   }
-  // A grating reflects into a few directions, which no lobe explains. (Which lobe misses least is
-  // not a property of the sample at 2000 rays per point: its empty detectors are consistent with
-  // any lobe below one expected hit, fit.h.)
-  for (const auto& model : models) EXPECT_GT(model["reduced_chi2"].get<double>(), 10.0) << model["name"];
+  // A V-cavity's lobe is explained better by every lobe model than by a constant.
+  EXPECT_EQ(models.back()["name"], "lambert");
   EXPECT_EQ(models[1]["parameters"]["eta"], models[2]["parameters"]["eta"]);  // held at gold's index
   EXPECT_TRUE(models[1]["parameter_stderr"]["eta"].is_null());
 }
@@ -72,7 +70,7 @@ TEST(CliFit, WritesTablesAndPlots) {
   const auto run =
       run_gonio("fit " + (run_directory() / "results.csv").string() + " --models lambert,ward --out " + out.string());
   ASSERT_EQ(run.exit_code, 0) << run.output;
-  // Both models miss a grating by far; the table ranks them as fit.json does, best first.
+  // The table ranks the models as fit.json does, best first.
   const auto models = nlohmann::json::parse(read(out / "fit.json"))["models"];
   ASSERT_EQ(models.size(), 2u);
   EXPECT_LE(models[0]["reduced_chi2"].get<double>(), models[1]["reduced_chi2"].get<double>());
@@ -113,7 +111,7 @@ TEST(CliReport, HasEverySectionAndOnlyExistingImages) {
   ASSERT_EQ(run.exit_code, 0) << run.output;
   const std::string text = read(report);
   for (const char* section :
-       {"# Validation report — campaign `small`", "## Sample and instrument", "vgroove:distribution=beckmann,alpha=0.3",
+       {"# Validation report — campaign `small`", "## Sample and instrument", "vcavity:distribution=beckmann,alpha=0.3",
         "## Reference standard", "lambertian reference standard", "## What was measured", "skipped:detector blocks",
         "## Model fits", "### All bounces (`brdf`)", "### Single bounce (`single_bounce_brdf`)",
         "### How far each model is once multiple bounces are included", "## Campaign plots",
