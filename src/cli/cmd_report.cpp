@@ -221,9 +221,13 @@ std::string known_answer_section(const std::string& spec, const std::string& mat
       if (std::find(labels.begin(), labels.end(), fit.label) != labels.end()) {
         const double alpha = fit.value("alpha"), sigma = fit.standard_error("alpha");
         const double z = (alpha - true_alpha) / sigma;
+        // A σ as large as α itself passes any α: that is no measurement, and is said so.
+        const bool determined = std::isfinite(sigma) && sigma < 0.1 * true_alpha;
+        const char* verdict = !determined ? "undetermined (σ ≥ 10 % of α: more rays per point)"
+                              : std::abs(z) < 3.0 ? "yes"
+                                                  : "**no**";
         text += fmt::format("| {} | {} | {:.5g} ± {:.2g} | {} | {:+.2f} | {:.3g} | {} |\n", wavelength.wavelength_nm,
-                            fit.label, alpha, sigma, true_alpha, z, fit.reduced_chi2,
-                            std::isfinite(z) && std::abs(z) < 3.0 ? "yes" : "**no**");
+                            fit.label, alpha, sigma, true_alpha, z, fit.reduced_chi2, verdict);
         ++rows;
       }
   if (rows == 0) text += "| | (neither model was among the fitted `--models`) | | | | | |\n";

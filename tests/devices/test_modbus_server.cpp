@@ -269,7 +269,8 @@ TEST(ModbusServer, MeasureRunsOffTheModbusThread) {
     ++reads;
   } while (st.measuring());
   EXPECT_GT(reads, 20);
-  EXPECT_LT(worst, 50ms);
+  EXPECT_LT(worst, 200ms);  // half the 400 ms measurement: a read waiting for it would take 400 ms (a loaded
+                            // 2-core machine has delayed a read by more than 50 ms)
   EXPECT_TRUE(st.result_valid());
   EXPECT_EQ(st.measurement_count, 1u);
   // BUSY retries in the client library: MEASURE again, then MEASURE once more while busy.
