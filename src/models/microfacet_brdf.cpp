@@ -67,18 +67,12 @@ MicrofacetTermsOf<T> MicrofacetBrdf::terms_of(const glm::vec<3, T>& wi, const gl
   const glm::vec<3, T> h = sum * (T(1) / length);
   t.half_vector = h;
   t.D = D_of(h);
-  // G(ωi, ωo, h) as optics::masking_shadowing writes it (that one is double-only): χ⁺ of every
-  // cosine, then the chosen model's template of optics/masking.h. ωi·h = ωo·h = |ωi + ωo|/2 for
-  // unit vectors (ωi·(ωi + ωo) = 1 + ωi·ωo = |ωi + ωo|²/2): the dot products cancel where ωi and
-  // ωo are nearly opposite (grazing, near the mirror), the length does not.
+  // G(ωi, ωo, h) by optics/masking.h. ωi·h = ωo·h = |ωi + ωo|/2 for unit vectors
+  // (ωi·(ωi + ωo) = 1 + ωi·ωo = |ωi + ωo|²/2): the dot products cancel where ωi and ωo are nearly
+  // opposite (grazing, near the mirror), the length does not.
   const T cos_im = length / T(2), cos_om = cos_im;
-  if (cos_im > T(0) && cos_om > T(0) && h.z > T(0)) {
-    switch (masking_) {
-      case optics::MaskingModel::VCavity: t.G = optics::vcavity_G(h.z, wi.z, wo.z, cos_im, cos_om); break;
-      case optics::MaskingModel::SmithSeparable: t.G = optics::smith_separable_G(lambda_of(wi), lambda_of(wo)); break;
-      case optics::MaskingModel::SmithCorrelated: t.G = optics::smith_correlated_G(lambda_of(wi), lambda_of(wo)); break;
-    }
-  }
+  t.G = optics::masking_shadowing_of(masking_, wi, wo, h.z, cos_im, cos_om,
+                                     [&](const glm::vec<3, T>& w) { return lambda_of(w); });
   t.cos_theta_i = wi.z;
   t.cos_theta_o = wo.z;
   t.cos_theta_d = cos_im;

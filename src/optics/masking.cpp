@@ -24,14 +24,8 @@ std::vector<std::string> masking_model_names() { return {"vcavity", "smith-separ
 
 double masking_shadowing(MaskingModel model, const MicrofacetDistribution& distribution, const glm::dvec3& wi,
                          const glm::dvec3& wo, const glm::dvec3& m) {
-  const double cos_im = glm::dot(wi, m), cos_om = glm::dot(wo, m);
-  if (!(cos_im > 0) || !(cos_om > 0) || !(wi.z > 0) || !(wo.z > 0) || !(m.z > 0)) return 0.0;
-  switch (model) {
-    case MaskingModel::VCavity: return vcavity_G(m.z, wi.z, wo.z, cos_im, cos_om);
-    case MaskingModel::SmithSeparable: return smith_separable_G(distribution.Lambda(wi), distribution.Lambda(wo));
-    case MaskingModel::SmithCorrelated: return smith_correlated_G(distribution.Lambda(wi), distribution.Lambda(wo));
-  }
-  throw std::invalid_argument("masking_shadowing: not a MaskingModel value");
+  return masking_shadowing_of(model, wi, wo, m.z, glm::dot(wi, m), glm::dot(wo, m),
+                              [&](const glm::dvec3& w) { return distribution.Lambda(w); });
 }
 
 }  // namespace gonio::optics

@@ -42,6 +42,22 @@ template <class T> T smith_correlated_G(T lambda_i, T lambda_o) {
 
 enum class MaskingModel { VCavity, SmithSeparable, SmithCorrelated };
 
+// The one dispatch of the three models, on any scalar type: G for microfacet normal m given
+// m·n = cos_m, ωi·m = cos_im, ωo·m = cos_om (the caller computes them the way that keeps their
+// digits) and `lambda_of(ω)`, the distribution's Smith Λ (not called for the V-cavity). Zero when
+// any of the five cosines is ≤ 0.
+template <class T, class LambdaOf>
+T masking_shadowing_of(MaskingModel model, const glm::vec<3, T>& wi, const glm::vec<3, T>& wo, T cos_m, T cos_im,
+                       T cos_om, LambdaOf&& lambda_of) {
+  if (!(cos_im > T(0)) || !(cos_om > T(0)) || !(wi.z > T(0)) || !(wo.z > T(0)) || !(cos_m > T(0))) return T(0);
+  switch (model) {
+    case MaskingModel::VCavity: return vcavity_G(cos_m, wi.z, wo.z, cos_im, cos_om);
+    case MaskingModel::SmithSeparable: return smith_separable_G(lambda_of(wi), lambda_of(wo));
+    case MaskingModel::SmithCorrelated: return smith_correlated_G(lambda_of(wi), lambda_of(wo));
+  }
+  return T(0);
+}
+
 // "vcavity" | "smith-separable" | "smith-correlated"; throws std::invalid_argument otherwise.
 MaskingModel masking_model_from_name(const std::string& name);
 std::string masking_model_name(MaskingModel model);
