@@ -79,6 +79,18 @@ template <class T> std::complex<T> complex_sqrt(const std::complex<T>& z) {
 template <class T> T epsilon() { return std::numeric_limits<T>::epsilon(); }
 template <> inline quad epsilon<quad>() { return FLT128_EPSILON; }
 
+// scale · e^x for scale > 0 without a subnormal intermediate: where e^x alone would be below the
+// normal double range (x < −708) but the product is not (a sharp lobe divided by tiny cosines at
+// grazing), e^x would keep only a few digits; there e^(x + log scale) is taken instead. Below
+// x = −1500 the product is 0 in double for every scale the formulas form (< e^200), which keeps
+// the far tails of narrow lobes at one exp.
+template <class T> T scaled_exp(T scale, T x) {
+  const T e = exp(x);
+  if (e >= T(std::numeric_limits<double>::min()) || !(scale > T(1))) return scale * e;
+  if (x < T(-1500)) return T(0);
+  return exp(x + log(scale));
+}
+
 }  // namespace math
 
 // Text of a quad value with all its digits, for reports and test messages.

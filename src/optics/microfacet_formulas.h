@@ -30,9 +30,10 @@ template <class T> T beckmann_D(T mx, T my, T mz, T alpha_x, T alpha_y) {
   if (!(mz > T(0))) return T(0);
   const T mz2 = mz * mz;
   const T exponent = (sqr(mx / alpha_x) + sqr(my / alpha_y)) / mz2;  // tan²θ (cos²φ/αx² + sin²φ/αy²)
-  const T g = exp(-exponent);
-  if (g == T(0)) return T(0);  // also keeps 0/0 away when mz⁴ underflows
-  return g / (pi<T>() * alpha_x * alpha_y * mz2 * mz2);
+  const T denominator = pi<T>() * alpha_x * alpha_y * mz2 * mz2;
+  if (!(denominator > T(0))) return T(0);  // mz⁴ underflowed: exp(−exponent) is 0 there too
+  // exp(−exponent) is subnormal from exponent ≈ 708 while D may still be a normal number.
+  return scaled_exp(T(1) / denominator, -exponent);
 }
 
 // exp(−a²) with a² carried as an exact sum hi + lo (fma): for a ~ 10, the rounding of a·a alone

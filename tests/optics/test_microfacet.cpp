@@ -11,6 +11,7 @@
 #include <algorithm>
 #include <cmath>
 #include <functional>
+#include <limits>
 #include <sstream>
 
 using namespace gonio;
@@ -238,6 +239,21 @@ TEST(BeckmannLambda, AsymptoticBranchAgreesWithQuadDirectFormula) {
     EXPECT_LT(std::abs(value - double(direct)) / double(direct), 1e-13) << a;
     const quad series = optics::beckmann_lambda_of_a<quad>(quad(a));
     EXPECT_LT(double(fabsq(series - direct) / direct), 1e-26) << a;
+  }
+}
+
+// Far down the tail of a broad lobe, exp(−tan²θ/α²) is subnormal (from 708) while D, divided by
+// a tiny cos⁴θ, is an ordinary number: α = 5 with tan²θ/α² = 709-720. A subnormal exp keeps
+// only ~1e-11 of its digits; D must keep double precision (quad reference).
+TEST(BeckmannD, KeepsItsDigitsWhereTheExponentialIsSubnormal) {
+  const double alpha = 5.0;
+  for (double u : {709.0, 712.0, 716.0, 720.0}) {
+    const double tan_theta = alpha * std::sqrt(u);
+    const double mz = 1.0 / std::sqrt(1.0 + tan_theta * tan_theta), mx = tan_theta * mz;
+    const double value = optics::beckmann_D(mx, 0.0, mz, alpha, alpha);
+    const quad reference = optics::beckmann_D<quad>(mx, 0, mz, alpha, alpha);
+    ASSERT_GT(value, std::numeric_limits<double>::min()) << u;  // the case: D itself is normal
+    EXPECT_LT(std::abs(value - double(reference)) / double(reference), 1e-13) << u;
   }
 }
 
