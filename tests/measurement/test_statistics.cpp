@@ -67,8 +67,8 @@ TEST(SimulatedBrdf, UncertaintiesAreCalibrated) {
     }
     const double mean = sum / seeds;
     const double spread = std::sqrt(sum_of_squares / seeds - mean * mean);
-    // 60 draws: the spread of a unit normal is 1 ± 0.09; Sobol's 16-replicate t-statistic has
-    // spread √(15/13) ≈ 1.07.
+    // 60 draws: the spread of a unit normal is 1 ± 0.09; Sobol's 64-replicate t-statistic has
+    // spread √(63/61) ≈ 1.02.
     EXPECT_NEAR(mean, 0.0, 0.45) << sampling_name(sampling);
     EXPECT_GT(spread, 0.75) << sampling_name(sampling);
     EXPECT_LT(spread, 1.35) << sampling_name(sampling);
