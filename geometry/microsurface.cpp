@@ -147,6 +147,14 @@ double facet_angle_rad(const SpecReader& reader) {
 
 }  // namespace
 
+const std::vector<std::string>& microsurface_kinds() {
+  static const std::vector<std::string> kinds = {"flat",     "lambertian", "vgroove",  "vcavity",
+                                                 "pyramids", "crossed",    "gaussian", "mesh"};
+  return kinds;
+}
+
+bool is_anisotropic_kind(const std::string& kind) { return kind == "vgroove" || kind == "pyramids" || kind == "crossed"; }
+
 Microsurface make_microsurface(const std::string& spec) {
   Microsurface surface;
   surface.spec = spec;
@@ -218,8 +226,9 @@ Microsurface make_microsurface(const std::string& spec) {
     validate_mesh(mesh, path, requirements);
     set_tile(surface, std::move(mesh), requirements.periodic);
   } else {
-    throw std::invalid_argument("sample '" + spec + "': unknown kind '" + kind +
-                                "' (expected flat, lambertian, vgroove, vcavity, pyramids, crossed, gaussian or mesh)");
+    std::string expected;
+    for (const std::string& name : microsurface_kinds()) expected += (expected.empty() ? "" : ", ") + name;
+    throw std::invalid_argument("sample '" + spec + "': unknown kind '" + kind + "' (expected one of " + expected + ")");
   }
   return surface;
 }

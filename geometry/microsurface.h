@@ -64,6 +64,12 @@ struct Microsurface {
   std::shared_ptr<const optics::MicrofacetDistribution> distribution;  // VCavity, distributed grooves
 };
 
+// The kinds a SPEC can name (its text before ':'), and of those, the ones whose BRDF depends on the
+// azimuth of the light and not only on φo − φi: gratings and pyramid arrays (a V-cavity ensemble,
+// a Gaussian heightfield, flat and Lambertian samples are isotropic; a mesh is what it is).
+const std::vector<std::string>& microsurface_kinds();
+bool is_anisotropic_kind(const std::string& kind);
+
 // Parses SPEC and builds the sample. Throws std::invalid_argument naming the SPEC and the
 // offending key or value (unknown kind, unknown key, missing key, value out of range).
 Microsurface make_microsurface(const std::string& spec);

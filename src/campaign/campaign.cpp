@@ -3,6 +3,7 @@
 #include "devices/registers.h"
 
 #include "campaign/checksum.h"
+#include "geometry/microsurface.h"
 
 #include <fmt/format.h>
 #include <fmt/ranges.h>
@@ -181,12 +182,6 @@ nlohmann::json json_from_toml(const toml::node& node) {
   return text.str();
 }
 
-// The microsurface kinds of geometry/microsurface.h; the full SPEC is checked by the tracer.
-const std::set<std::string> kSampleKinds{"flat",    "lambertian", "vgroove",  "vcavity",
-                                         "pyramids", "crossed",   "gaussian", "mesh"};
-// The kinds whose BRDF depends on the azimuth of the light, not only on φo − φi: gratings and
-// pyramid arrays. A MERL table (one tally per θi, light at φ = 0) cannot hold them.
-const std::set<std::string> kAnisotropicKinds{"vgroove", "pyramids", "crossed"};
 const std::set<std::string> kMaterials{"Au", "Ag", "Cu", "Al", "none"};
 
 Sample read_sample(const Reader& reader, const toml::table& root) {
@@ -199,7 +194,8 @@ Sample read_sample(const Reader& reader, const toml::table& root) {
   sample.spec = reader.string(spec_node, "spec");
   sample.spec_line = static_cast<int>(spec_node.source().begin.line);
   const std::string kind = sample.spec.substr(0, sample.spec.find(':'));
-  if (!kSampleKinds.count(kind))
+  const auto& kinds = geometry::microsurface_kinds();  // the full SPEC is checked by the tracer
+  if (std::find(kinds.begin(), kinds.end(), kind) == kinds.end())
     reader.fail(spec_node, fmt::format("unknown sample kind '{}' in spec '{}' (see geometry/microsurface.h)", kind,
                                        sample.spec));
   if (kind == "mesh") {
@@ -388,7 +384,7 @@ Scan read_scan(const Reader& reader, const toml::node& node, std::size_t number,
   } else if (scan.type == "merl") {
     reader.check_keys(table, with_light({"theta_o_bins", "phi_o_bins"}), where);
     const std::string kind = sample.spec.substr(0, sample.spec.find(':'));
-    if (kAnisotropicKinds.count(kind))
+    if (geometry::is_anisotropic_kind(kind))
       reader.fail(type_node, fmt::format("a merl scan needs an isotropic sample, and '{}' (the sample spec at line {}) "
                                          "reflects according to the light's azimuth; a MERL table depends on φo − φi "
                                          "only (use vcavity, gaussian, flat or lambertian)",
