@@ -296,12 +296,13 @@ ModelFit fit_model(const models::BrdfModel& model, const MeasurementTable& table
     Eigen::VectorXd x(problem.free.size());
     for (std::size_t j = 0; j < problem.free.size(); ++j) {
       const auto& coordinate = problem.coordinates[j];
-      if (s >= halton_starts)
-        x[j] = coordinate.to_x(index_starts[static_cast<std::size_t>(s - halton_starts)][problem.free[j]]);
+      if (s == 0)
+        x[j] = coordinate.to_x(problem.base[problem.free[j]]);
+      else if (s < halton_starts)
+        x[j] = coordinate.to_x(
+            coordinate.from_unit(0.02 + 0.96 * radical_inverse(static_cast<unsigned>(s), kPrimes[j % 10])));
       else
-        x[j] = s == 0 ? coordinate.to_x(problem.base[problem.free[j]])
-                      : coordinate.to_x(coordinate.from_unit(
-                            0.02 + 0.96 * radical_inverse(static_cast<unsigned>(s), kPrimes[j % 10])));
+        x[j] = coordinate.to_x(index_starts[static_cast<std::size_t>(s - halton_starts)][problem.free[j]]);
     }
     Eigen::LevenbergMarquardt<LeastSquaresFunctor> solver(functor);
     solver.setMaxfev(options.max_function_evaluations);

@@ -135,20 +135,20 @@ MeasurementTable read_results_csv(const std::filesystem::path& file, const std::
     const double rotation = angle("sample_rotation", 0, 360, false);
     const double wavelength = number("wavelength_nm");
     const double brdf = number("brdf");
-    const double brdf_stderr = number("brdf_stderr");
-    const double value = number(quantity);
-    if (value < 0 || brdf_stderr < 0)
-      throw std::runtime_error(fmt::format("{}:{}: column {}: negative value {}", name, line_number,
-                                           value < 0 ? quantity : std::string("brdf_stderr"),
-                                           value < 0 ? value : brdf_stderr));
+    auto non_negative = [&](const std::string& column) {
+      const double value = number(column);
+      if (value < 0)
+        throw std::runtime_error(fmt::format("{}:{}: column {}: negative value {}", name, line_number, column, value));
+      return value;
+    };
+    const double value = non_negative(quantity);
+    const double brdf_stderr = non_negative("brdf_stderr");
     const double cos_theta_r = std::cos(radians_from_degrees(theta_r));
     const bool cosine_corrected = quantity == "cosine_corrected_brdf";
     double sigma = brdf_stderr;
     const auto own_stderr = column_of.find(quantity + "_stderr");  // empty in runs journaled before it existed
     if (quantity != "brdf" && own_stderr != column_of.end() && !fields[own_stderr->second].empty()) {
-      sigma = number(quantity + "_stderr");
-      if (sigma < 0)
-        throw std::runtime_error(fmt::format("{}:{}: column {}_stderr: negative value {}", name, line_number, quantity, sigma));
+      sigma = non_negative(quantity + "_stderr");
     } else if (cosine_corrected) {
       sigma = brdf_stderr * cos_theta_r;
     } else if (quantity != "brdf") {

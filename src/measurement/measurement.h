@@ -14,7 +14,7 @@
 // R = 64 by default: with 16, a dim reading's replicates hold a handful of hits each, the spread
 // is itself too noisy (and low when the mean is low), and over repeated seeds the z-scores of a
 // V-cavity at 1e5 rays had mean z² 1.22 and 3.2× the normal rate of |z| > 3; with 64 they have
-// 1.03 and the normal rate, at the same RMS error (tests/measurement/test_statistics.cpp).
+// 1.03 and the normal rate, at the same RMS error (tests/validation/test_uncertainty_calibration.cpp).
 //
 // Beam: collimated along ωi, or divergent: each ray's ωi drawn uniformly in solid angle over the
 // cone of half-angle δ around the nominal ωi (beam_direction_in_cone). Φ_inc is the whole beam:
