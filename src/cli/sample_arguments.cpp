@@ -62,6 +62,7 @@ nlohmann::json trace_usage_json(const tracer::TraceUsage& used) {
           {"embree_scene_flags", used.embree_scene_flags},
           {"embree_build_quality", "high"},
           {"triangles", used.triangles},
+          {"border_copies", used.border_copies},
           {"threads", used.threads},
           {"blocks", used.blocks},
           {"block_size", used.block_size}};

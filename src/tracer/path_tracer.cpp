@@ -18,7 +18,6 @@
 #include <chrono>
 #include <cmath>
 #include <limits>
-#include <optional>
 #include <stdexcept>
 #include <string>
 
@@ -204,6 +203,7 @@ struct RunContext {
   double back_up;       // after a bounce
   double wrap_back_up;  // after re-entering the tile (outside the tile there is nothing to hit)
   double near_border;   // bounce points closer than this to their triangle's border check its neighbours
+  double clearance;     // bounce points at least this far from it leave by an unfiltered, lifted query
 };
 
 enum class Exit { None, Top, Bottom, SideX, SideY };
@@ -369,24 +369,38 @@ void trace_block(const RunContext& run, const Facets& facets, std::uint64_t firs
 
         const bool after_wrap = wraps > 0 && previous_triangle == UINT32_MAX;
         const double back_up = after_wrap ? run.wrap_back_up : (bounces > 0 ? run.back_up : 0.0);
-        RTCRayHit query = first_query_done ? first_queries[i] : make_query(point, direction, back_up, t_exit);
         filter_state.bounce_point = point;
         filter_state.back_window = static_cast<float>(back_up);
         filter_state.previous_triangle = previous_triangle;
         filter_state.nearest_back_face_t = std::numeric_limits<float>::infinity();
-        // The first query comes from above every facet: its nearest hit is a front face, so it
-        // goes without the filter; should it meet a back face (an overhang), it is asked again
-        // with the filter, which gives what a filtered query would have given.
+        // Most queries first go without the filter: the first one (from above every facet), one
+        // after a wrap (from outside the tile) and one from a bounce point clear of its triangle's
+        // border (from the point lifted off the facet, SurfaceScene::lift). If the nearest hit is
+        // then a front face beyond the back-up window and not the facet just left, or there is
+        // none, the filter would have rejected nothing before it: the answer is the filtered
+        // query's. Otherwise (a back face, an overhang, a grazing re-hit) the query is asked again
+        // with the filter and the back-up, which also notes a leak.
+        const bool lifted = previous_triangle != UINT32_MAX && border_distance >= run.clearance;
         const bool from_above = bounces == 0 && wraps == 0;
-        filter_context.embree.filter = from_above ? nullptr : filter_hits;
+        const bool unfiltered_first = from_above || after_wrap || lifted;
+        RTCRayHit query;
+        if (first_query_done) {
+          query = first_queries[i];
+        } else if (lifted) {
+          query = make_query(point + scene.lift() * scene.normal(previous_triangle), direction, 0.0, t_exit);
+        } else {
+          query = make_query(point, direction, back_up, t_exit);
+        }
+        const float unfiltered_window = lifted ? 0.0f : filter_state.back_window;
+        filter_context.embree.filter = unfiltered_first ? nullptr : filter_hits;
         if (!first_query_done) rtcIntersect1(scene.get(), &filter_context.embree, &query);
         first_query_done = false;
         ++tally.embree_queries;
-        if (from_above && query.hit.geomID != RTC_INVALID_GEOMETRY_ID &&
-            glm::dot(glm::dvec3(query.ray.dir_x, query.ray.dir_y, query.ray.dir_z), scene.normal(query.hit.primID)) >=
-                0.0) {
-          query.ray.tfar = static_cast<float>(back_up + t_exit + run.back_up);
-          query.hit.geomID = RTC_INVALID_GEOMETRY_ID;
+        if (unfiltered_first && query.hit.geomID != RTC_INVALID_GEOMETRY_ID &&
+            (query.ray.tfar < unfiltered_window || query.hit.primID == previous_triangle ||
+             glm::dot(glm::dvec3(query.ray.dir_x, query.ray.dir_y, query.ray.dir_z), scene.normal(query.hit.primID)) >=
+                 0.0)) {
+          query = make_query(point, direction, back_up, t_exit);
           filter_context.embree.filter = filter_hits;
           rtcIntersect1(scene.get(), &filter_context.embree, &query);
           ++tally.embree_queries;
@@ -397,7 +411,6 @@ void trace_block(const RunContext& run, const Facets& facets, std::uint64_t firs
         double t_end = hit ? query.ray.tfar : back_up + t_exit;
         // A bounce point this close to its triangle's border may be closer to a valley line than
         // the float ray can resolve: the facet across the valley is intersected in double.
-        std::optional<glm::dvec3> neighbour_point;
         if (previous_triangle != UINT32_MAX && border_distance < run.near_border) {
           const SurfaceScene::NeighbourHit neighbour =
               scene.nearest_concave_neighbour_hit(previous_triangle, point, direction);
@@ -407,7 +420,6 @@ void trace_block(const RunContext& run, const Facets& facets, std::uint64_t firs
             triangle = neighbour.triangle;
             hit_u = neighbour.u, hit_v = neighbour.v;
             t_end = back_up + neighbour.t;
-            neighbour_point = neighbour.point;
           }
         }
 
@@ -424,7 +436,10 @@ void trace_block(const RunContext& run, const Facets& facets, std::uint64_t firs
             break;
           }
           ++bounces;
-          point = neighbour_point ? *neighbour_point : scene.point_on_triangle(triangle, hit_u, hit_v);
+          // A hit on a border copy lands on its tile triangle, a period away, at the same
+          // barycentric coordinates: like a wrap, but Embree saw the valley as one watertight edge.
+          triangle = scene.tile_triangle(triangle);
+          point = scene.point_on_triangle(triangle, hit_u, hit_v);
           border_distance = scene.distance_to_border(triangle, hit_u, hit_v);
           const glm::dvec3& normal = scene.normal(triangle);  // front side = the side the ray came from
           if (diffuse) {
@@ -552,6 +567,7 @@ TraceResult run_blocks(const TraceTarget& target, const TraceSettings& settings,
   run.back_up = kBackUpRelative * target.scene->scale();
   run.wrap_back_up = kWrapBackUpRelative * target.scene->scale();
   run.near_border = kNearBorderRelative * target.scene->scale();
+  run.clearance = std::max(run.near_border, target.scene->clearance());
 
   const std::size_t wavelengths = facets.wavelengths();
   const std::size_t blocks = (settings.rays + settings.block_size - 1) / settings.block_size;
@@ -602,6 +618,7 @@ TraceResult run_blocks(const TraceTarget& target, const TraceSettings& settings,
   used.blocks = blocks;
   used.block_size = settings.block_size;
   used.triangles = target.scene->triangle_count();
+  used.border_copies = target.scene->border_copy_count();
   return result;
 }
 

@@ -155,6 +155,7 @@ struct TraceUsage {
   int threads = 1;
   std::size_t blocks = 0, block_size = 0;
   std::size_t triangles = 0;
+  std::size_t border_copies = 0;  // triangles copied across a periodic border (SurfaceScene::border_copy_count)
 };
 
 struct TraceResult {

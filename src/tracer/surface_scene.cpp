@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <map>
 #include <stdexcept>
 #include <string>
 
@@ -89,6 +90,38 @@ SurfaceScene::SurfaceScene(const EmbreeDevice& device, const geometry::TriMesh& 
   if (!(scale_ > 0.0)) throw std::invalid_argument("SurfaceScene: the mesh has zero extent");
   start_height_ = upper_.z + 1e-3 * scale_;
 
+  // The float vertices (as doubles) and the triangles of the tile.
+  points_.resize(mesh.n_vertices());
+  for (const auto vertex : mesh.vertices()) {
+    const glm::dvec3 p = to_glm(mesh.point(vertex)) - offset_;
+    points_[vertex.idx()] = {rounded(p.x), rounded(p.y), rounded(p.z)};
+  }
+  triangles_.resize(mesh.n_faces());
+  for (const auto face : mesh.faces()) {
+    unsigned corner = 0;
+    for (const auto vertex : mesh.fv_range(face)) {
+      if (corner < 3) triangles_[face.idx()][corner] = static_cast<std::uint32_t>(vertex.idx());
+      ++corner;
+    }
+    if (corner != 3) {
+      throw std::invalid_argument("SurfaceScene: face " + std::to_string(face.idx()) + " has " +
+                                  std::to_string(corner) + " corners, expected a triangle");
+    }
+  }
+  tile_triangles_ = triangles_.size();
+  glm::dvec3 area_weighted_normal(0.0);
+  for (const auto& c : triangles_) area_weighted_normal += glm::cross(points_[c[1]] - points_[c[0]], points_[c[2]] - points_[c[0]]);
+  orientation_ = area_weighted_normal.z < 0.0 ? -1.0 : 1.0;
+  normals_.resize(tile_triangles_);
+  constant_along_y_ = true;
+  for (std::size_t triangle = 0; triangle < tile_triangles_; ++triangle) {
+    normals_[triangle] = normal_of(triangles_[triangle]);
+    constant_along_y_ = constant_along_y_ && normals_[triangle].y == 0.0;
+  }
+  std::vector<std::vector<std::uint32_t>> border_neighbours;
+  if (periodic_) border_neighbours = add_border_copies();
+  prepare_tracing_records(border_neighbours);
+
   scene_ = rtcNewScene(device.get());
   // Robust: watertight, no ray slips through edges. The filter is passed per query in the
   // intersect context (filter_hits), so a ray from above the tile can go without it.
@@ -96,49 +129,16 @@ SurfaceScene::SurfaceScene(const EmbreeDevice& device, const geometry::TriMesh& 
   rtcSetSceneBuildQuality(scene_, RTC_BUILD_QUALITY_HIGH);
   RTCGeometry geometry = rtcNewGeometry(device.get(), RTC_GEOMETRY_TYPE_TRIANGLE);
   auto* vertices = static_cast<float*>(rtcSetNewGeometryBuffer(geometry, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT3,
-                                                               3 * sizeof(float), mesh.n_vertices()));
+                                                               3 * sizeof(float), points_.size()));
   auto* indices = static_cast<unsigned*>(rtcSetNewGeometryBuffer(geometry, RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT3,
-                                                                 3 * sizeof(unsigned), mesh.n_faces()));
+                                                                 3 * sizeof(unsigned), triangles_.size()));
   device.check("SurfaceScene: allocating Embree buffers");
-  std::vector<glm::dvec3>& points = points_;
-  points.resize(mesh.n_vertices());
-  for (const auto vertex : mesh.vertices()) {
-    const glm::dvec3 p = to_glm(mesh.point(vertex)) - offset_;
-    float* out = vertices + 3 * vertex.idx();
-    for (int axis = 0; axis < 3; ++axis) {
-      out[axis] = static_cast<float>(p[axis]);
-      points[vertex.idx()][axis] = out[axis];
-    }
+  for (std::size_t vertex = 0; vertex < points_.size(); ++vertex) {
+    for (int axis = 0; axis < 3; ++axis) vertices[3 * vertex + axis] = static_cast<float>(points_[vertex][axis]);
   }
-  triangles_.resize(mesh.n_faces());
-  normals_.resize(mesh.n_faces());
-  plane_offsets_.resize(mesh.n_faces());
-  glm::dvec3 area_weighted_normal(0.0);
-  for (const auto face : mesh.faces()) {
-    unsigned corner = 0;
-    unsigned* out = indices + 3 * face.idx();
-    for (const auto vertex : mesh.fv_range(face)) {
-      if (corner < 3) out[corner] = static_cast<unsigned>(vertex.idx());
-      ++corner;
-    }
-    if (corner != 3) {
-      throw std::invalid_argument("SurfaceScene: face " + std::to_string(face.idx()) + " has " +
-                                  std::to_string(corner) + " corners, expected a triangle");
-    }
-    triangles_[face.idx()] = {out[0], out[1], out[2]};
-    const glm::dvec3 cross = glm::cross(points[out[1]] - points[out[0]], points[out[2]] - points[out[0]]);
-    area_weighted_normal += cross;
-    const double length = glm::length(cross);
-    normals_[face.idx()] = length > 0.0 ? cross / length : glm::dvec3(0.0);  // degenerate: never front-facing
+  for (std::size_t triangle = 0; triangle < triangles_.size(); ++triangle) {
+    for (int k = 0; k < 3; ++k) indices[3 * triangle + k] = triangles_[triangle][k];
   }
-  const double orientation = area_weighted_normal.z < 0.0 ? -1.0 : 1.0;
-  constant_along_y_ = true;
-  for (std::size_t triangle = 0; triangle < normals_.size(); ++triangle) {
-    normals_[triangle] *= orientation;
-    plane_offsets_[triangle] = glm::dot(normals_[triangle], points[indices[3 * triangle]]);
-    constant_along_y_ = constant_along_y_ && normals_[triangle].y == 0.0;
-  }
-  prepare_tracing_records();
   rtcSetGeometryBuildQuality(geometry, RTC_BUILD_QUALITY_HIGH);
   rtcSetGeometryUserData(geometry, this);
   rtcCommitGeometry(geometry);
@@ -148,8 +148,95 @@ SurfaceScene::SurfaceScene(const EmbreeDevice& device, const geometry::TriMesh& 
   device.check("SurfaceScene: building the Embree scene");
 }
 
-void SurfaceScene::prepare_tracing_records() {
-  const std::size_t count = triangles_.size();
+glm::dvec3 SurfaceScene::normal_of(const std::array<std::uint32_t, 3>& c) const {
+  const glm::dvec3 cross = glm::cross(points_[c[1]] - points_[c[0]], points_[c[2]] - points_[c[0]]);
+  const double length = glm::length(cross);
+  return length > 0.0 ? orientation_ * cross / length : glm::dvec3(0.0);  // degenerate: never front-facing
+}
+
+bool SurfaceScene::faces_concave(std::uint32_t triangle, const glm::dvec3& other_normal, const glm::dvec3& other_corner) const {
+  if (other_normal == glm::dvec3(0.0)) return false;
+  if (glm::length(other_normal - normals_[triangle]) < 1e-12) return false;  // coplanar: never hit after a bounce
+  // Concave: some corner of `triangle` lies in front of the other's plane.
+  for (const std::uint32_t vertex : triangles_[triangle]) {
+    if (glm::dot(other_normal, points_[vertex] - other_corner) > kPlaneTolerance * scale_) return true;
+  }
+  return false;
+}
+
+// A valley on the tile's border (the pyramid array's bases, say) has its two facets at opposite
+// ends of the tile: Embree would see a boundary edge there, which a float ray can pass just
+// outside of, and after the wrap it re-enters under the surface. So every tile triangle that
+// shares an edge across the border with a concave neighbour gets that neighbour's copy,
+// translated by the period, beside it: the valley is an interior edge to Embree, watertight like
+// the others, and in the neighbour list it is tested in double near its border. A 1D grating's
+// border across its grooves has no such valley (the facet sharing the border edge is coplanar),
+// so a grating tile gets no copies.
+std::vector<std::vector<std::uint32_t>> SurfaceScene::add_border_copies() {
+  const glm::dvec2 period = this->period();
+  // Vertices on the wrap planes, by position (exact: float coordinates).
+  std::map<std::array<double, 3>, std::vector<std::uint32_t>> border_vertices;
+  std::vector<std::vector<std::uint32_t>> at_vertex(points_.size());
+  for (std::uint32_t triangle = 0; triangle < tile_triangles_; ++triangle) {
+    for (const std::uint32_t vertex : triangles_[triangle]) at_vertex[vertex].push_back(triangle);
+  }
+  const auto on_border = [&](const glm::dvec3& p) {
+    return p.x == lower_.x || p.x == upper_.x || p.y == lower_.y || p.y == upper_.y;
+  };
+  for (std::uint32_t vertex = 0; vertex < points_.size(); ++vertex) {
+    const glm::dvec3& p = points_[vertex];
+    if (on_border(p)) border_vertices[{p.x, p.y, p.z}].push_back(vertex);
+  }
+  std::vector<std::vector<std::uint32_t>> border_neighbours(tile_triangles_);
+  std::map<std::pair<std::uint32_t, std::array<int, 2>>, std::uint32_t> copy_of;  // (original, shift) -> copy
+  std::map<std::uint32_t, int> shared_corners;
+  for (std::uint32_t triangle = 0; triangle < tile_triangles_; ++triangle) {
+    for (int sx = -1; sx <= 1; ++sx) {
+      for (int sy = -1; sy <= 1; ++sy) {
+        if (sx == 0 && sy == 0) continue;
+        const glm::dvec3 shift(sx * period.x, sy * period.y, 0.0);
+        // Tile triangles with a corner at (a corner of `triangle`) − shift: their copy moved by
+        // `shift` touches `triangle` there.
+        shared_corners.clear();
+        for (const std::uint32_t vertex : triangles_[triangle]) {
+          const glm::dvec3 p = points_[vertex] - shift;
+          if (!on_border(points_[vertex])) continue;
+          const auto found = border_vertices.find({p.x, p.y, p.z});
+          if (found == border_vertices.end()) continue;
+          std::vector<std::uint32_t> touching;
+          for (const std::uint32_t twin : found->second) touching.insert(touching.end(), at_vertex[twin].begin(), at_vertex[twin].end());
+          std::sort(touching.begin(), touching.end());
+          touching.erase(std::unique(touching.begin(), touching.end()), touching.end());
+          for (const std::uint32_t other : touching) ++shared_corners[other];
+        }
+        for (const auto& [other, corners] : shared_corners) {
+          if (corners < 2) continue;  // an edge across the border, not just a vertex
+          // The copy's plane is the original's, moved by `shift` (exact: the shift is in the plane z = 0).
+          if (!faces_concave(triangle, normals_[other], points_[triangles_[other][0]] + shift)) continue;
+          const auto key = std::make_pair(other, std::array<int, 2>{sx, sy});
+          auto copy = copy_of.find(key);
+          if (copy == copy_of.end()) {
+            std::array<std::uint32_t, 3> corners_of_copy;
+            for (int k = 0; k < 3; ++k) {
+              const glm::dvec3 p = points_[triangles_[other][k]] + shift;
+              corners_of_copy[k] = static_cast<std::uint32_t>(points_.size());
+              points_.push_back({static_cast<float>(p.x), static_cast<float>(p.y), static_cast<float>(p.z)});
+            }
+            triangles_.push_back(corners_of_copy);
+            normals_.push_back(normal_of(corners_of_copy));
+            copy_originals_.push_back(other);
+            copy = copy_of.emplace(key, static_cast<std::uint32_t>(triangles_.size() - 1)).first;
+          }
+          border_neighbours[triangle].push_back(copy->second);
+        }
+      }
+    }
+  }
+  return border_neighbours;
+}
+
+void SurfaceScene::prepare_tracing_records(const std::vector<std::vector<std::uint32_t>>& border_neighbours) {
+  const std::size_t count = triangles_.size();  // the tile's, then the border copies
   records_.resize(count);
   std::vector<std::vector<std::uint32_t>> at_vertex(points_.size());
   for (std::uint32_t triangle = 0; triangle < count; ++triangle) {
@@ -165,28 +252,45 @@ void SurfaceScene::prepare_tracing_records() {
     }
     // Rounded down, so distance_to_border stays a lower bound.
     record.min_height = std::nextafter(static_cast<float>(min_height), 0.0f);
-    for (int k = 0; k < 3; ++k) {
-      at_vertex[c[k]].push_back(triangle);
+    if (triangle < tile_triangles_) {
+      for (int k = 0; k < 3; ++k) at_vertex[c[k]].push_back(triangle);
     }
   }
+
+  // Float rounding of a point of the scene (all three coordinates at the largest magnitude).
+  double largest_coordinate = 0.0;
+  for (const glm::dvec3& p : points_) largest_coordinate = std::max({largest_coordinate, std::abs(p.x), std::abs(p.y), std::abs(p.z)});
+  const double rounding = std::sqrt(3.0) * std::ldexp(largest_coordinate, -23);
+  lift_ = 4.0 * rounding;
+  clearance_ = 0.0;
+
   neighbour_begin_.assign(1, 0);
   std::vector<std::uint32_t> candidates;
-  for (std::uint32_t triangle = 0; triangle < count; ++triangle) {
+  for (std::uint32_t triangle = 0; triangle < tile_triangles_; ++triangle) {
     candidates.clear();
     for (const std::uint32_t vertex : triangles_[triangle]) {
       candidates.insert(candidates.end(), at_vertex[vertex].begin(), at_vertex[vertex].end());
     }
     std::sort(candidates.begin(), candidates.end());
     candidates.erase(std::unique(candidates.begin(), candidates.end()), candidates.end());
+    std::erase_if(candidates, [&](std::uint32_t other) {
+      return other == triangle || !faces_concave(triangle, normals_[other], points_[triangles_[other][0]]);
+    });
+    if (!border_neighbours.empty()) {
+      candidates.insert(candidates.end(), border_neighbours[triangle].begin(), border_neighbours[triangle].end());
+    }
     for (const std::uint32_t other : candidates) {
-      if (other == triangle || normals_[other] == glm::dvec3(0.0)) continue;
-      if (glm::length(normals_[other] - normals_[triangle]) < 1e-12) continue;  // coplanar: never hit after a bounce
-      // Concave: some corner of `triangle` lies in front of the other's plane.
-      bool concave = false;
-      for (const std::uint32_t vertex : triangles_[triangle]) {
-        concave = concave || signed_distance(other, points_[vertex]) > kPlaneTolerance * scale_;
+      concave_neighbours_.push_back(other);
+      // A point of `triangle` at distance r from the valley line is r·sin from the neighbour's
+      // plane; lifted along the normal it moves lift·cos towards it (cos < 0: a valley sharper than
+      // 90°) and rounding moves it up to `rounding` more. Twice the r at which that reaches the plane:
+      const double cos_normals = glm::dot(normals_[triangle], normals_[other]);
+      const double sin_normals = glm::length(glm::cross(normals_[triangle], normals_[other]));
+      const double approach = rounding - lift_ * cos_normals;
+      if (approach > 0.0) {
+        clearance_ = std::max(clearance_, sin_normals > 0.0 ? 2.0 * approach / sin_normals
+                                                            : std::numeric_limits<double>::infinity());
       }
-      if (concave) concave_neighbours_.push_back(other);
     }
     neighbour_begin_.push_back(static_cast<std::uint32_t>(concave_neighbours_.size()));
   }
@@ -215,7 +319,6 @@ SurfaceScene::NeighbourHit SurfaceScene::nearest_concave_neighbour_hit(std::uint
     if (u < -kInsideTolerance || v < -kInsideTolerance || u + v > 1.0 + kInsideTolerance) continue;
     nearest.triangle = other;
     nearest.t = t;
-    nearest.point = point_on_triangle(other, u, v);
     nearest.u = u, nearest.v = v;
   }
   return nearest;

@@ -61,7 +61,14 @@ class SurfaceScene {
   SurfaceScene& operator=(const SurfaceScene&) = delete;
 
   RTCScene get() const { return scene_; }
-  std::size_t triangle_count() const { return normals_.size(); }
+  std::size_t triangle_count() const { return tile_triangles_; }
+  // A periodic tile's scene also holds copies of some tile triangles, moved by the period, beside
+  // its border (where a valley lies on the border, see add_border_copies): Embree's primID
+  // triangle_count() + k is copy k. The tracer folds a hit on a copy back onto the tile.
+  std::size_t border_copy_count() const { return copy_originals_.size(); }
+  std::uint32_t tile_triangle(std::uint32_t triangle) const {
+    return triangle < tile_triangles_ ? triangle : copy_originals_[triangle - tile_triangles_];
+  }
   bool periodic() const { return periodic_; }
 
   // Scene coordinates = tile-frame coordinates − offset().
@@ -115,25 +122,44 @@ class SurfaceScene {
   // it passes: on a tile 32768 wide a float origin is good to ~1e-3, while the bounce point may be
   // 1e-5 from the valley, and the float ray would slip under the valley line.
   struct NeighbourHit {
-    std::uint32_t triangle = UINT32_MAX;  // UINT32_MAX: none
+    std::uint32_t triangle = UINT32_MAX;  // UINT32_MAX: none; may be a border copy
     double t = 0.0;
-    glm::dvec3 point{0.0};
-    double u = 0.0, v = 0.0;  // barycentric coordinates of point
+    double u = 0.0, v = 0.0;  // barycentric coordinates of the hit (not clamped)
   };
   NeighbourHit nearest_concave_neighbour_hit(std::uint32_t triangle, const glm::dvec3& p, const glm::dvec3& d) const;
 
+  // A bounce query without the intersection filter (the tracer's fast path). Its origin is the
+  // bounce point lifted by lift() along the facet normal instead of backed up along the ray:
+  // 4× the worst float rounding of a scene coordinate, so the float origin is strictly in front
+  // of the facet and the ray cannot meet it again. It is asked only from bounce points at least
+  // clearance() from their triangle's border: there the lifted float origin is also in front of
+  // every concave neighbour's plane (the closest is the one across the sharpest valley, whose
+  // plane a lift can approach), so the float ray meets what the exact ray meets, nearest first,
+  // and the filter has nothing to reject. (Anything else it meets, a back face say, is asked
+  // again with the filter.)
+  double lift() const { return lift_; }
+  double clearance() const { return clearance_; }
+
  private:
-  void prepare_tracing_records();
+  glm::dvec3 normal_of(const std::array<std::uint32_t, 3>& corners) const;  // unit, facing up (0 if degenerate)
+  // Is a plane (through other_corner) a concave neighbour of `triangle`: not coplanar, and some
+  // corner of `triangle` in front of it (across a valley, not a ridge)?
+  bool faces_concave(std::uint32_t triangle, const glm::dvec3& other_normal, const glm::dvec3& other_corner) const;
+  std::vector<std::vector<std::uint32_t>> add_border_copies();  // returns each tile triangle's copies it faces
+  void prepare_tracing_records(const std::vector<std::vector<std::uint32_t>>& border_neighbours);
 
   RTCScene scene_ = nullptr;
   bool periodic_ = false;
   bool constant_along_y_ = false;
   glm::dvec3 offset_{0.0}, lower_{0.0}, upper_{0.0};
   double start_height_ = 0.0, scale_ = 1.0;
-  std::vector<glm::dvec3> points_;  // the float vertices, as doubles
-  std::vector<std::array<std::uint32_t, 3>> triangles_;
+  double lift_ = 0.0, clearance_ = 0.0;
+  double orientation_ = 1.0;          // −1: the mesh's winding faces down, its normals are flipped
+  std::vector<glm::dvec3> points_;    // the float vertices, as doubles (the tile's, then the copies')
+  std::vector<std::array<std::uint32_t, 3>> triangles_;  // the tile's, then the border copies
   std::vector<glm::dvec3> normals_;
-  std::vector<double> plane_offsets_;
+  std::size_t tile_triangles_ = 0;
+  std::vector<std::uint32_t> copy_originals_;  // the tile triangle border copy k was moved from
   // What the tracer reads about a triangle at every hit, in one 64-byte record (one cache line):
   // a 131k-triangle mesh does not fit in cache, and separate arrays cost a miss each. The corners
   // are Embree's float vertices; in double, p1 − p0 and p2 − p0 are exact.

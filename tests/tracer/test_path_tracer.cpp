@@ -1,6 +1,7 @@
 // The path tracer on hand-built tiles: bounce counts of mirror V-grooves, watertightness at
 // ridges, valleys and vertices, energy conservation, Fresnel on a flat facet, determinism.
 #include "core/conventions.h"
+#include "geometry/pyramids.h"
 #include "optics/fresnel.h"
 #include "tracer/path_tracer.h"
 
@@ -144,6 +145,60 @@ TEST(Watertight, RaysAimedAtRidgesValleysAndVerticesNeverLeak) {
       }
     }
   }
+}
+
+// A valley on the periodic tile's border: the pyramid array's bases meet at x = 0 and y = 0, so
+// the facet across such a valley is met only after the ray wraps around the tile. Rays aimed
+// exactly at those valleys and the corner, at ±1e-9 around them, and rays bouncing within 1e-6 of
+// a border valley (their reflection crosses the border into the facet beyond) neither leak nor
+// lose energy.
+TEST(Watertight, ValleysOnThePeriodicTileBorderNeverLeak) {
+  for (const double facet_angle : {45.0, 60.0, 80.0}) {
+    Fixture f(geometry::make_pyramid_tile(radians_from_degrees(facet_angle), false));
+    // Each face's base edge is a border valley: the opposite face's copy lies across it.
+    EXPECT_EQ(f.scene.border_copy_count(), 4u);
+    EXPECT_EQ(f.scene.triangle_count(), 4u);
+    const double apex_height = 0.5 * std::tan(radians_from_degrees(facet_angle));  // above the valleys
+    for (const double theta : {0.0, 30.0, 70.0}) {
+      for (const double phi : {0.0, 45.0, 200.0}) {
+        auto settings = settings_at(theta, phi, 8000);
+        const glm::dvec3 down = -direction_from_degrees(theta, phi);
+        settings.entry_point = [&](std::uint64_t ray, RayRandomStream& random) {
+          const double offsets[] = {0.0, 1e-9, -1e-9, 1e-12};
+          const double along = random.uniform();
+          glm::dvec3 hit;  // on a valley line (the base z = 0), or on a facet just beside it
+          switch (ray % 4) {
+            case 0: hit = {offsets[(ray / 4) % 4], along, 0.0}; break;  // the valley x = 0
+            case 1: hit = {along, offsets[(ray / 4) % 4], 0.0}; break;  // the valley y = 0
+            case 2: hit = {offsets[(ray / 4) % 4], offsets[(ray / 16) % 4], 0.0}; break;  // the corner
+            default: {  // on the facet rising from x = 0 (|y − ½| < ½ − s), s < 1e-6 from the valley
+              const double s = 1e-6 * random.uniform();
+              hit = {s, 0.25 + 0.5 * along, s * 2.0 * apex_height};
+            }
+          }
+          // Where the ray crosses the top plane (the apex height) on its way to `hit`.
+          const glm::dvec3 top = hit + down * ((apex_height - hit.z) / down.z);
+          return glm::dvec2(top.x - std::floor(top.x), top.y - std::floor(top.y));
+        };
+        const auto result = trace(f.target, settings);
+        SCOPED_TRACE("facet " + std::to_string(facet_angle) + " theta " + std::to_string(theta) + " phi " +
+                     std::to_string(phi));
+        EXPECT_EQ(result.energy.leaked_rays, 0u);
+        EXPECT_EQ(result.energy.leaked[0], 0.0);
+        EXPECT_NEAR(result.energy.escaped[0], 1.0, 1e-12);
+      }
+    }
+  }
+}
+
+// Border copies only where a valley lies on the border: none for tiles whose border lines are
+// rims or ridges (groove tiles, the bumpy profile, inverted pyramids, crossed grooves; the border
+// edges across a groove are shared with coplanar facets).
+TEST(Watertight, BorderCopiesOnlyWhereAValleyLiesOnTheBorder) {
+  EXPECT_EQ(Fixture(vgroove_tile(60.0)).scene.border_copy_count(), 0u);
+  EXPECT_EQ(Fixture(bumpy_tile()).scene.border_copy_count(), 0u);
+  EXPECT_EQ(Fixture(geometry::make_pyramid_tile(radians_from_degrees(50.0), true)).scene.border_copy_count(), 0u);
+  EXPECT_EQ(Fixture(geometry::make_crossed_vgroove_tile(radians_from_degrees(50.0))).scene.border_copy_count(), 0u);
 }
 
 // F = 1: all the energy leaves, at every incidence up to 89.9°, in steep grooves too.
