@@ -122,6 +122,7 @@ int run(const MeasureOptions& o) {
                    {"below_horizon_fraction", result.below_horizon_fraction},
                    {"spot_diameter", o.spot_diameter}};
     one["sobol_cavities"] = result.sobol_cavities;
+    one["sobol_spatial_order"] = result.sobol_spatial_order;
     one["eta"] = index.eta_json;
     one["used"] = trace_usage_json(result.used);
     readings.push_back(one);

@@ -6,6 +6,7 @@
 #include "numerics/sobol.h"
 
 #include <chrono>
+#include <memory>
 #include <cmath>
 #include <stdexcept>
 
@@ -27,6 +28,43 @@ std::uint64_t replicate_seed(std::uint64_t seed, int replicate) {
   z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ull;
   z = (z ^ (z >> 27)) * 0x94d049bb133111ebull;
   return z ^ (z >> 31);
+}
+
+// A large mesh's BVH and triangle records do not fit in cache, so rays that land far apart on it
+// each wait for memory. Above this many triangles a replicate's Sobol points are traced in
+// spatial order (sobol_indices_in_spatial_order); below it the ordering would cost more than it saves.
+constexpr std::size_t kSpatialOrderTriangles = 16384;
+
+// Interleaves the bits of x and y (16 each): the Morton (Z-order) key of a cell of a 2^16 grid.
+std::uint32_t morton_key(std::uint32_t x, std::uint32_t y) {
+  const auto spread = [](std::uint32_t v) {
+    v = (v | (v << 8)) & 0x00FF00FFu;
+    v = (v | (v << 4)) & 0x0F0F0F0Fu;
+    v = (v | (v << 2)) & 0x33333333u;
+    return (v | (v << 1)) & 0x55555555u;
+  };
+  return spread(x) | (spread(y) << 1);
+}
+
+// The Sobol indices 0 .. count−1 of a replicate, ordered along the Z-order curve of their entry
+// points (pair 0), or along x on a surface constant along y (where y does not matter, as the
+// tracer's own strata). Ray r then takes index order[r] in every Sobol pair it draws from, so the
+// replicate traces the same point set, and its estimate is the same up to the order of the sums,
+// but consecutive rays meet neighbouring facets.
+std::vector<std::uint32_t> sobol_indices_in_spatial_order(std::uint32_t count, std::uint32_t scramble,
+                                                          bool constant_along_y) {
+  std::vector<std::uint64_t> keyed(count);
+  for (std::uint32_t index = 0; index < count; ++index) {
+    const glm::dvec2 u = numerics::sobol_owen_2d(index, 0, scramble);
+    const std::uint64_t key = constant_along_y
+                                  ? static_cast<std::uint32_t>(u.x * 4294967296.0)
+                                  : morton_key(static_cast<std::uint32_t>(u.x * 65536.0), static_cast<std::uint32_t>(u.y * 65536.0));
+    keyed[index] = (key << 32) | index;
+  }
+  std::sort(keyed.begin(), keyed.end());
+  std::vector<std::uint32_t> order(count);
+  for (std::uint32_t r = 0; r < count; ++r) order[r] = static_cast<std::uint32_t>(keyed[r]);
+  return order;
 }
 
 // Where the beam meets the sample, as the tracer's unit-square entry coordinates.
@@ -106,10 +144,11 @@ struct DivergentBeam {
   bool sobol;
   std::uint64_t seed;
   std::uint32_t scramble;
-  glm::dvec3 operator()(std::uint64_t ray) const {
+  // Ray `ray`'s direction; with Sobol sampling, from Sobol point `sobol_index`.
+  glm::dvec3 operator()(std::uint64_t ray, std::uint32_t sobol_index) const {
     glm::dvec2 u;
     if (sobol) {
-      u = numerics::sobol_owen_2d(static_cast<std::uint32_t>(ray), 2, scramble);
+      u = numerics::sobol_owen_2d(sobol_index, 2, scramble);
     } else {
       RayRandomStream stream(seed, ray, kBeamDivergenceStream);
       u.x = stream.uniform();
@@ -171,6 +210,9 @@ LightPositionTrace trace_light_position(const tracer::TracedSample& sample, cons
   // Does part of the cone lie at or below the horizon? Then its rays are counted (they miss).
   const bool cone_below_horizon = settings.beam.theta_i_deg + settings.beam.divergence_half_angle_deg >= 90.0;
   double below_horizon_rays = 0.0;
+  const bool spatial_order =
+      sobol && settings.sobol_spatial_order && sample.scene().triangle_count() >= kSpatialOrderTriangles;
+  trace.spatial_order = spatial_order;
   for (int r = 0; r < settings.replicates; ++r) {
     tracer::TraceSettings trace_settings;
     trace_settings.incident_direction = incident;
@@ -182,20 +224,32 @@ LightPositionTrace trace_light_position(const tracer::TracedSample& sample, cons
     trace_settings.eta = settings.eta;
     trace_settings.tally_bounce_energy = false;
     const std::uint32_t scramble = static_cast<std::uint32_t>(trace_settings.seed);
+    // The Sobol index of each ray: its own, or the spatial order's on a large mesh.
+    std::shared_ptr<const std::vector<std::uint32_t>> order;
+    if (spatial_order) {
+      order = std::make_shared<const std::vector<std::uint32_t>>(sobol_indices_in_spatial_order(
+          static_cast<std::uint32_t>(trace_settings.rays), scramble, sample.scene().constant_along_y()));
+    }
+    const auto sobol_index = [order](std::uint64_t ray) {
+      return order ? (*order)[ray] : static_cast<std::uint32_t>(ray);
+    };
     if (trace.sobol_cavities)
-      trace_settings.frame_point = [scramble](std::uint64_t ray, RayRandomStream&) {
-        return numerics::sobol_owen_2d(static_cast<std::uint32_t>(ray), 1, scramble);
+      trace_settings.frame_point = [scramble, sobol_index](std::uint64_t ray, RayRandomStream&) {
+        return numerics::sobol_owen_2d(sobol_index(ray), 1, scramble);
       };
     if (divergence_rad > 0.0) {
       const DivergentBeam beam{incident, divergence_rad, sobol, trace_settings.seed, scramble};
-      trace_settings.incident_direction_per_ray = [beam](std::uint64_t ray, RayRandomStream&) { return beam(ray); };
+      trace_settings.incident_direction_per_ray = [beam, sobol_index](std::uint64_t ray, RayRandomStream&) {
+        return beam(ray, sobol_index(ray));
+      };
       if (cone_below_horizon)
-        for (std::uint64_t ray = 0; ray < trace_settings.rays; ++ray) below_horizon_rays += beam(ray).z > 0.0 ? 0.0 : 1.0;
+        for (std::uint64_t ray = 0; ray < trace_settings.rays; ++ray)
+          below_horizon_rays += beam(ray, static_cast<std::uint32_t>(ray)).z > 0.0 ? 0.0 : 1.0;  // any order: a count
     }
-    trace_settings.entry_point = [sobol, scramble, footprint](std::uint64_t ray, RayRandomStream& random) {
+    trace_settings.entry_point = [sobol, scramble, footprint, sobol_index](std::uint64_t ray, RayRandomStream& random) {
       glm::dvec2 u;
       if (sobol) {
-        u = numerics::sobol_owen_2d(static_cast<std::uint32_t>(ray), 0, scramble);
+        u = numerics::sobol_owen_2d(sobol_index(ray), 0, scramble);
       } else {
         u.x = random.uniform();
         u.y = random.uniform();
@@ -322,6 +376,7 @@ MeasurementResult measure(const tracer::TracedSample& sample, const MeasurementS
   result.intercepted_fraction = trace.intercepted_fraction;
   result.below_horizon_fraction = trace.below_horizon_fraction;
   result.sobol_cavities = trace.sobol_cavities;
+  result.sobol_spatial_order = trace.spatial_order;
   result.energy = trace.energy;
   result.used = trace.used;
   result.sampling = trace.sampling;

@@ -70,6 +70,10 @@ struct MeasurementSettings {
   // Under Sobol sampling, draw the V-cavity of each ray from Sobol pair 1 (true) or from the ray's
   // own random stream (false: only the entry points are quasi-random; kept to show the gain).
   bool sobol_cavities = true;
+  // Under Sobol sampling on a mesh of many triangles, trace each replicate's points in spatial
+  // order (the same points: the same estimate up to the order of the sums; 1.35-1.5x faster on
+  // 131k-triangle meshes). false: in index order, kept to test that.
+  bool sobol_spatial_order = true;
   int replicates = kDefaultReplicates;
 };
 
@@ -109,6 +113,7 @@ struct MeasurementResult {
   tracer::TraceUsage used;
   Sampling sampling = Sampling::Sobol;
   bool sobol_cavities = false;
+  bool sobol_spatial_order = false;  // LightPositionTrace::spatial_order
   int replicates = 0;
 };
 
@@ -137,6 +142,9 @@ struct LightPositionTrace {
   tracer::TraceUsage used;
   Sampling sampling = Sampling::Sobol;
   bool sobol_cavities = false;  // the V-cavity draws came from Sobol pair 1
+  // The Sobol points were traced in spatial order (MeasurementSettings::sobol_spatial_order, on a
+  // mesh of at least kSpatialOrderTriangles triangles, measurement.cpp).
+  bool spatial_order = false;
 };
 
 // Traces `sample` once per replicate for the light position of `settings` (its detectors are
