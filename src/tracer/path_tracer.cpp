@@ -327,8 +327,8 @@ void trace_block(const RunContext& run, const Facets& facets, std::uint64_t firs
       glm::dvec3& point = start.point;
       point = aim + (common_start ? common_offset : direction * ((scene.start_height() - upper.z) / direction.z));
       if (periodic) {  // the same ray, moved by whole periods into the tile
-        point.x -= period.x * std::floor((point.x - lower.x) / period.x);
-        point.y -= period.y * std::floor((point.y - lower.y) / period.y);
+        if (point.x < lower.x || point.x >= upper.x) point.x -= period.x * std::floor((point.x - lower.x) / period.x);
+        if (point.y < lower.y || point.y >= upper.y) point.y -= period.y * std::floor((point.y - lower.y) / period.y);
       }
       Exit exit;
       first_queries[i] = make_query(point, direction, 0.0, box_exit(point, direction, exit));
@@ -369,10 +369,6 @@ void trace_block(const RunContext& run, const Facets& facets, std::uint64_t firs
 
         const bool after_wrap = wraps > 0 && previous_triangle == UINT32_MAX;
         const double back_up = after_wrap ? run.wrap_back_up : (bounces > 0 ? run.back_up : 0.0);
-        filter_state.bounce_point = point;
-        filter_state.back_window = static_cast<float>(back_up);
-        filter_state.previous_triangle = previous_triangle;
-        filter_state.nearest_back_face_t = std::numeric_limits<float>::infinity();
         // Most queries first go without the filter: the first one (from above every facet), one
         // after a wrap (from outside the tile) and one from a bounce point clear of its triangle's
         // border (from the point lifted off the facet, SurfaceScene::lift). If the nearest hit is
@@ -382,29 +378,40 @@ void trace_block(const RunContext& run, const Facets& facets, std::uint64_t firs
         // with the filter and the back-up, which also notes a leak.
         const bool lifted = previous_triangle != UINT32_MAX && border_distance >= run.clearance;
         const bool from_above = bounces == 0 && wraps == 0;
-        const bool unfiltered_first = from_above || after_wrap || lifted;
         RTCRayHit query;
-        if (first_query_done) {
-          query = first_queries[i];
-        } else if (lifted) {
-          query = make_query(point + scene.lift() * scene.normal(previous_triangle), direction, 0.0, t_exit);
-        } else {
-          query = make_query(point, direction, back_up, t_exit);
-        }
-        const float unfiltered_window = lifted ? 0.0f : filter_state.back_window;
-        filter_context.embree.filter = unfiltered_first ? nullptr : filter_hits;
-        if (!first_query_done) rtcIntersect1(scene.get(), &filter_context.embree, &query);
-        first_query_done = false;
-        ++tally.embree_queries;
-        if (unfiltered_first && query.hit.geomID != RTC_INVALID_GEOMETRY_ID &&
-            (query.ray.tfar < unfiltered_window || query.hit.primID == previous_triangle ||
-             glm::dot(glm::dvec3(query.ray.dir_x, query.ray.dir_y, query.ray.dir_z), scene.normal(query.hit.primID)) >=
-                 0.0)) {
+        bool filtered = false;
+        const auto ask_with_filter = [&] {
+          filter_state.bounce_point = point;
+          filter_state.back_window = static_cast<float>(back_up);
+          filter_state.previous_triangle = previous_triangle;
+          filter_state.nearest_back_face_t = std::numeric_limits<float>::infinity();
           query = make_query(point, direction, back_up, t_exit);
           filter_context.embree.filter = filter_hits;
           rtcIntersect1(scene.get(), &filter_context.embree, &query);
           ++tally.embree_queries;
+          filtered = true;
+        };
+        if (from_above || after_wrap || lifted) {
+          if (first_query_done) {
+            query = first_queries[i];  // traced by the chunk's stream
+          } else {
+            query = lifted ? make_query(point + scene.lift() * scene.normal(previous_triangle), direction, 0.0, t_exit)
+                           : make_query(point, direction, back_up, t_exit);
+            filter_context.embree.filter = nullptr;
+            rtcIntersect1(scene.get(), &filter_context.embree, &query);
+          }
+          ++tally.embree_queries;
+          const float window = lifted ? 0.0f : static_cast<float>(back_up);
+          if (query.hit.geomID != RTC_INVALID_GEOMETRY_ID &&
+              (query.ray.tfar < window || query.hit.primID == previous_triangle ||
+               glm::dot(glm::dvec3(query.ray.dir_x, query.ray.dir_y, query.ray.dir_z),
+                        scene.normal(query.hit.primID)) >= 0.0)) {
+            ask_with_filter();
+          }
+        } else {
+          ask_with_filter();
         }
+        first_query_done = false;
         bool hit = query.hit.geomID != RTC_INVALID_GEOMETRY_ID;
         std::uint32_t triangle = query.hit.primID;
         double hit_u = query.hit.u, hit_v = query.hit.v;
@@ -425,7 +432,7 @@ void trace_block(const RunContext& run, const Facets& facets, std::uint64_t firs
 
         // A ray that crossed a facet from behind before its hit (beyond the facet it just left)
         // was inside the material: count it (a leak must never happen).
-        if (filter_state.nearest_back_face_t > back_up + run.back_up &&
+        if (filtered && filter_state.nearest_back_face_t > back_up + run.back_up &&
             filter_state.nearest_back_face_t < t_end - run.back_up) {
           leaked = true;
         }
@@ -454,7 +461,7 @@ void trace_block(const RunContext& run, const Facets& facets, std::uint64_t firs
           } else if (frame.orthonormal) {
             const double cos_theta = -glm::dot(direction, normal);
             if constexpr (Facets::kFresnel) facets.reflect(cos_theta, weights.data(), tally.absorbed.data());
-            direction = glm::normalize(reflect_about(-direction, normal));
+            direction = reflect_about(-direction, normal);  // unit to rounding: |r| = |d| for a unit normal
           } else {  // reflect in the sample frame: the scene frame is scaled (V-cavity)
             const glm::dvec3 sample_direction = glm::normalize(frame.sample_from_scene * direction);
             const glm::dvec3 sample_normal = glm::normalize(frame.sample_normal_from_scene * normal);
