@@ -8,6 +8,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <functional>
 #include <numeric>
 
 using namespace gonio;
@@ -111,6 +112,25 @@ struct RecordingSink : EscapeSink {
   }
 };
 
+// Traces `f` from θi = 0°, 30°, 70° at each azimuth with `rays` rays whose entry points `aim`
+// chooses (given the ray and its downward direction), and expects no leak and no lost energy.
+using AimedEntry = std::function<glm::dvec2(std::uint64_t ray, RayRandomStream& random, const glm::dvec3& down)>;
+void expect_no_leaks(const Fixture& f, const std::string& name, std::initializer_list<double> phis, std::uint64_t rays,
+                     const AimedEntry& aim) {
+  for (const double theta : {0.0, 30.0, 70.0}) {
+    for (const double phi : phis) {
+      auto settings = settings_at(theta, phi, rays);
+      const glm::dvec3 down = -direction_from_degrees(theta, phi);
+      settings.entry_point = [&](std::uint64_t ray, RayRandomStream& random) { return aim(ray, random, down); };
+      const auto result = trace(f.target, settings);
+      SCOPED_TRACE(name + " theta " + std::to_string(theta) + " phi " + std::to_string(phi));
+      EXPECT_EQ(result.energy.leaked_rays, 0u);
+      EXPECT_EQ(result.energy.leaked[0], 0.0);
+      EXPECT_NEAR(result.energy.escaped[0], 1.0, 1e-12);
+    }
+  }
+}
+
 }  // namespace
 
 // Rays aimed exactly at ridge lines (the tile border, z = 0), valley lines and vertices (corners
@@ -119,31 +139,20 @@ TEST(Watertight, RaysAimedAtRidgesValleysAndVerticesNeverLeak) {
   for (const double facet_angle : {45.0, 60.0, 85.0}) {
     Fixture f(vgroove_tile(facet_angle));
     const double depth = 0.5 * std::tan(radians_from_degrees(facet_angle));
-    for (const double theta : {0.0, 30.0, 70.0}) {
-      for (const double phi : {0.0, 90.0, 200.0}) {
-        auto settings = settings_at(theta, phi, 6000);
-        const glm::dvec3 down = -direction_from_degrees(theta, phi);
-        settings.entry_point = [&](std::uint64_t ray, RayRandomStream& random) {
-          const double offsets[] = {0.0, 1e-9, -1e-9, 1e-12};
-          const double offset = offsets[ray % 4];
-          const double y = (ray / 4) % 3 == 0 ? 0.0 : random.uniform();  // every third: a vertex
-          double x;
-          if ((ray / 12) % 2 == 0) {
-            x = offset;  // ridge line: the rim at the tile border, on the top plane
-          } else {       // valley line x = ½, z = −depth, seen on the top plane along the ray
-            x = 0.5 + offset + down.x * depth / down.z;
-          }
-          const double y_top = y + down.y * ((ray / 12) % 2 == 0 ? 0.0 : depth / down.z);
-          return glm::dvec2(x - std::floor(x), y_top - std::floor(y_top));
-        };
-        const auto result = trace(f.target, settings);
-        SCOPED_TRACE("facet " + std::to_string(facet_angle) + " theta " + std::to_string(theta) + " phi " +
-                     std::to_string(phi));
-        EXPECT_EQ(result.energy.leaked_rays, 0u);
-        EXPECT_EQ(result.energy.leaked[0], 0.0);
-        EXPECT_NEAR(result.energy.escaped[0], 1.0, 1e-12);
-      }
-    }
+    expect_no_leaks(f, "facet " + std::to_string(facet_angle), {0.0, 90.0, 200.0}, 6000,
+                    [&](std::uint64_t ray, RayRandomStream& random, const glm::dvec3& down) {
+                      const double offsets[] = {0.0, 1e-9, -1e-9, 1e-12};
+                      const double offset = offsets[ray % 4];
+                      const double y = (ray / 4) % 3 == 0 ? 0.0 : random.uniform();  // every third: a vertex
+                      double x;
+                      if ((ray / 12) % 2 == 0) {
+                        x = offset;  // ridge line: the rim at the tile border, on the top plane
+                      } else {       // valley line x = ½, z = −depth, seen on the top plane along the ray
+                        x = 0.5 + offset + down.x * depth / down.z;
+                      }
+                      const double y_top = y + down.y * ((ray / 12) % 2 == 0 ? 0.0 : depth / down.z);
+                      return glm::dvec2(x - std::floor(x), y_top - std::floor(y_top));
+                    });
   }
 }
 
@@ -159,35 +168,24 @@ TEST(Watertight, ValleysOnThePeriodicTileBorderNeverLeak) {
     EXPECT_EQ(f.scene.border_copy_count(), 4u);
     EXPECT_EQ(f.scene.triangle_count(), 4u);
     const double apex_height = 0.5 * std::tan(radians_from_degrees(facet_angle));  // above the valleys
-    for (const double theta : {0.0, 30.0, 70.0}) {
-      for (const double phi : {0.0, 45.0, 200.0}) {
-        auto settings = settings_at(theta, phi, 8000);
-        const glm::dvec3 down = -direction_from_degrees(theta, phi);
-        settings.entry_point = [&](std::uint64_t ray, RayRandomStream& random) {
-          const double offsets[] = {0.0, 1e-9, -1e-9, 1e-12};
-          const double along = random.uniform();
-          glm::dvec3 hit;  // on a valley line (the base z = 0), or on a facet just beside it
-          switch (ray % 4) {
-            case 0: hit = {offsets[(ray / 4) % 4], along, 0.0}; break;  // the valley x = 0
-            case 1: hit = {along, offsets[(ray / 4) % 4], 0.0}; break;  // the valley y = 0
-            case 2: hit = {offsets[(ray / 4) % 4], offsets[(ray / 16) % 4], 0.0}; break;  // the corner
-            default: {  // on the facet rising from x = 0 (|y − ½| < ½ − s), s < 1e-6 from the valley
-              const double s = 1e-6 * random.uniform();
-              hit = {s, 0.25 + 0.5 * along, s * 2.0 * apex_height};
-            }
-          }
-          // Where the ray crosses the top plane (the apex height) on its way to `hit`.
-          const glm::dvec3 top = hit + down * ((apex_height - hit.z) / down.z);
-          return glm::dvec2(top.x - std::floor(top.x), top.y - std::floor(top.y));
-        };
-        const auto result = trace(f.target, settings);
-        SCOPED_TRACE("facet " + std::to_string(facet_angle) + " theta " + std::to_string(theta) + " phi " +
-                     std::to_string(phi));
-        EXPECT_EQ(result.energy.leaked_rays, 0u);
-        EXPECT_EQ(result.energy.leaked[0], 0.0);
-        EXPECT_NEAR(result.energy.escaped[0], 1.0, 1e-12);
-      }
-    }
+    expect_no_leaks(f, "pyramids " + std::to_string(facet_angle), {0.0, 45.0, 200.0}, 8000,
+                    [&](std::uint64_t ray, RayRandomStream& random, const glm::dvec3& down) {
+                      const double offsets[] = {0.0, 1e-9, -1e-9, 1e-12};
+                      const double along = random.uniform();
+                      glm::dvec3 hit;  // on a valley line (the base z = 0), or on a facet just beside it
+                      switch (ray % 4) {
+                        case 0: hit = {offsets[(ray / 4) % 4], along, 0.0}; break;  // the valley x = 0
+                        case 1: hit = {along, offsets[(ray / 4) % 4], 0.0}; break;  // the valley y = 0
+                        case 2: hit = {offsets[(ray / 4) % 4], offsets[(ray / 16) % 4], 0.0}; break;  // the corner
+                        default: {  // on the facet rising from x = 0 (|y − ½| < ½ − s), s < 1e-6 from the valley
+                          const double s = 1e-6 * random.uniform();
+                          hit = {s, 0.25 + 0.5 * along, s * 2.0 * apex_height};
+                        }
+                      }
+                      // Where the ray crosses the top plane (the apex height) on its way to `hit`.
+                      const glm::dvec3 top = hit + down * ((apex_height - hit.z) / down.z);
+                      return glm::dvec2(top.x - std::floor(top.x), top.y - std::floor(top.y));
+                    });
   }
 }
 
