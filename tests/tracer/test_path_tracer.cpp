@@ -89,6 +89,19 @@ TEST(MirrorVGroove, SixtyDegreesAtNormalIncidenceLeavesAfterExactlyThreeBounces)
   EXPECT_EQ(result.energy.leaked_rays, 0u);
 }
 
+// Away from triangle borders a bounce costs one Embree query: the lifted, unfiltered query's
+// answer stands. At normal incidence into a 45° groove every path asks exactly three (down, across
+// the valley, up and out); a lifted query that had to be asked again with the filter (a lift that
+// left the origin behind its facet, say) would add one.
+TEST(UnfilteredQueries, ABounceAwayFromBordersCostsOneQuery) {
+  Fixture f(vgroove_tile(45.0));
+  const std::uint64_t rays = 20000;
+  const auto result = trace(f.target, settings_at(0.0, 0.0, rays));
+  EXPECT_EQ(result.energy.bounce_energy[2][0], 1.0);
+  EXPECT_GE(result.energy.embree_queries, 3 * rays);
+  EXPECT_LE(result.energy.embree_queries, 3 * rays + rays / 1000);
+}
+
 namespace {
 
 // A bumpy profile: an irregular heightfield with valleys and ridges of many angles (up to ~80°).
