@@ -265,32 +265,14 @@ void trace_block(const RunContext& run, const Facets& facets, std::uint64_t firs
   // Rays start in chunks: the chunk's first queries (from above the tile, in ray order, so
   // spatially coherent with the default strata) go to Embree as one coherent stream, and the
   // records of the facets they hit are fetched while the paths before them are followed.
-  enum class Fate { Running, Escaped, Missed, FellThrough, Truncated };
-  struct Path {
+  struct PathStart {
     RayRandomStream random{0, 0};
     RayFrame cavity_frame;
     glm::dvec3 direction{0.0}, point{0.0};
     bool below_horizon = false;
-    int bounces = 0;
-    std::uint32_t previous_triangle = UINT32_MAX;
-    double border_distance = 0.0;  // of the bounce point from the border of previous_triangle
-    std::uint64_t wraps = 0;
-    bool leaked = false;
-    Fate fate = Fate::Running;
-    // This round's query (prepare):
-    Exit exit = Exit::None;
-    double t_exit = 0.0, back_up = 0.0;
-    bool lifted = false, unfiltered = false;
   };
   constexpr std::size_t kChunk = 64;
-  std::array<Path, kChunk> paths;
-  std::array<std::uint8_t, kChunk> running;      // indices of the chunk's paths still bouncing
-  std::array<RTCRayHit, kChunk> stream;          // a round's unfiltered queries ...
-  std::array<std::uint8_t, kChunk> stream_slot;  // ... and where each path's is
-  RTCRayHit filtered_query;
-  std::vector<double> path_weights(kChunk * wavelengths);  // energy carried, per path and wavelength
-  RTCIntersectContext unfiltered_context;
-  rtcInitIntersectContext(&unfiltered_context);
+  std::array<PathStart, kChunk> starts;
   std::array<RTCRayHit, kChunk> first_queries;
   RTCIntersectContext coherent_context;
   rtcInitIntersectContext(&coherent_context);
@@ -302,177 +284,14 @@ void trace_block(const RunContext& run, const Facets& facets, std::uint64_t firs
   const glm::dvec3 common_direction = glm::normalize(target.frame.scene_from_sample * run.towards_surface_sample);
   const glm::dvec3 common_offset = common_direction * ((scene.start_height() - upper.z) / common_direction.z);
 
-  // A path's next query: where it starts and whether it may go without the filter. Returns
-  // whether the path has ended instead (above every facet, going up).
-  const auto prepare = [&](Path& path) -> bool {
-    if (path.direction.z >= 0.0 && path.point.z >= upper.z) {  // above every facet, going up: gone
-      path.fate = Fate::Escaped;
-      return true;
-    }
-    // Where the ray leaves the tracer's box if it hits nothing.
-    path.t_exit = box_exit(path.point, path.direction, path.exit);
-    const bool after_wrap = path.wraps > 0 && path.previous_triangle == UINT32_MAX;
-    path.back_up = after_wrap ? run.wrap_back_up : (path.bounces > 0 ? run.back_up : 0.0);
-    // Most queries first go without the filter: the first one (from above every facet), one
-    // after a wrap (from outside the tile) and one from a bounce point clear of its triangle's
-    // border (from the point lifted off the facet, SurfaceScene::lift). If the nearest hit is
-    // then a front face beyond the back-up window and not the facet just left, or there is
-    // none, the filter would have rejected nothing before it: the answer is the filtered
-    // query's. Otherwise (a back face, an overhang, a grazing re-hit) the query is asked again
-    // with the filter and the back-up, which also notes a leak.
-    path.lifted = path.previous_triangle != UINT32_MAX && path.border_distance >= run.clearance;
-    const bool from_above = path.bounces == 0 && path.wraps == 0;
-    path.unfiltered = from_above || after_wrap || path.lifted;
-    return false;
-  };
-
-  // The rest of a path's step, given its traced unfiltered query (or scratch space for a filtered
-  // one): the filtered query if needed, then the bounce, escape or wrap. Returns whether the path
-  // has ended (its fate is then set).
-  const auto follow = [&](Path& path, std::size_t i, RTCRayHit& query) -> bool {
-    RayRandomStream& random = path.random;
-    const RayFrame& frame = target.frame_per_ray ? path.cavity_frame : target.frame;
-    glm::dvec3& direction = path.direction;
-    glm::dvec3& point = path.point;
-    int& bounces = path.bounces;
-    std::uint32_t& previous_triangle = path.previous_triangle;
-    double& border_distance = path.border_distance;
-    std::uint64_t& wraps = path.wraps;
-    bool& leaked = path.leaked;
-    double* weights = &path_weights[i * wavelengths];
-    const Exit exit = path.exit;
-    const double t_exit = path.t_exit, back_up = path.back_up;
-    bool filtered = false;
-    const auto ask_with_filter = [&] {
-      filter_state.bounce_point = point;
-      filter_state.back_window = static_cast<float>(back_up);
-      filter_state.previous_triangle = previous_triangle;
-      filter_state.nearest_back_face_t = std::numeric_limits<float>::infinity();
-      query = make_query(point, direction, back_up, t_exit);
-      filter_context.embree.filter = filter_hits;
-      rtcIntersect1(scene.get(), &filter_context.embree, &query);
-      ++tally.embree_queries;
-      filtered = true;
-    };
-    if (path.unfiltered) {
-      ++tally.embree_queries;
-      const float window = path.lifted ? 0.0f : static_cast<float>(back_up);
-      if (query.hit.geomID != RTC_INVALID_GEOMETRY_ID &&
-          (query.ray.tfar < window || query.hit.primID == previous_triangle ||
-           glm::dot(glm::dvec3(query.ray.dir_x, query.ray.dir_y, query.ray.dir_z), scene.normal(query.hit.primID)) >=
-               0.0)) {
-        ask_with_filter();
-      }
-    } else {
-      ask_with_filter();
-    }
-    bool hit = query.hit.geomID != RTC_INVALID_GEOMETRY_ID;
-    std::uint32_t triangle = query.hit.primID;
-    double hit_u = query.hit.u, hit_v = query.hit.v;
-    double t_end = hit ? query.ray.tfar : back_up + t_exit;
-    // A bounce point this close to its triangle's border may be closer to a valley line than
-    // the float ray can resolve: the facet across the valley is intersected in double.
-    if (previous_triangle != UINT32_MAX && border_distance < run.near_border) {
-      const SurfaceScene::NeighbourHit neighbour =
-          scene.nearest_concave_neighbour_hit(previous_triangle, point, direction);
-      // (With no Embree hit, t_end is where the ray leaves the box: 0 from a valley on its floor.)
-      if (neighbour.triangle != UINT32_MAX && (!hit || back_up + neighbour.t < t_end)) {
-        hit = true;
-        triangle = neighbour.triangle;
-        hit_u = neighbour.u, hit_v = neighbour.v;
-        t_end = back_up + neighbour.t;
-      }
-    }
-
-    // A ray that crossed a facet from behind before its hit (beyond the facet it just left)
-    // was inside the material: count it (a leak must never happen).
-    if (filtered && filter_state.nearest_back_face_t > back_up + run.back_up &&
-        filter_state.nearest_back_face_t < t_end - run.back_up) {
-      leaked = true;
-    }
-
-    if (hit) {
-      if (bounces == settings.max_bounces) {
-        path.fate = Fate::Truncated;
-        return true;
-      }
-      ++bounces;
-      // A hit on a border copy lands on its tile triangle, a period away, at the same
-      // barycentric coordinates: like a wrap, but Embree saw the valley as one watertight edge.
-      triangle = scene.tile_triangle(triangle);
-      point = scene.point_on_triangle(triangle, hit_u, hit_v);
-      border_distance = scene.distance_to_border(triangle, hit_u, hit_v);
-      const glm::dvec3& normal = scene.normal(triangle);  // front side = the side the ray came from
-      if (diffuse) {
-        const double albedo = target.lambertian_albedo;
-        for (std::size_t w = 0; w < wavelengths; ++w) {
-          tally.absorbed[w] += weights[w] * (1.0 - albedo);
-          weights[w] *= albedo;
-        }
-        const double v0 = random.uniform(), v1 = random.uniform();
-        const glm::dvec3 sample_normal = glm::normalize(frame.sample_normal_from_scene * normal);
-        direction = glm::normalize(frame.scene_from_sample * cosine_weighted_direction(sample_normal, v0, v1));
-      } else if (frame.orthonormal) {
-        const double cos_theta = -glm::dot(direction, normal);
-        if constexpr (Facets::kFresnel) facets.reflect(cos_theta, weights, tally.absorbed.data());
-        direction = reflect_about(-direction, normal);  // unit to rounding: |r| = |d| for a unit normal
-      } else {  // reflect in the sample frame: the scene frame is scaled (V-cavity)
-        const glm::dvec3 sample_direction = glm::normalize(frame.sample_from_scene * direction);
-        const glm::dvec3 sample_normal = glm::normalize(frame.sample_normal_from_scene * normal);
-        const double cos_theta = -glm::dot(sample_direction, sample_normal);
-        if constexpr (Facets::kFresnel) facets.reflect(cos_theta, weights, tally.absorbed.data());
-        direction = glm::normalize(frame.scene_from_sample * reflect_about(-sample_direction, sample_normal));
-      }
-      previous_triangle = triangle;
-      return false;
-    }
-
-    if (exit == Exit::Top) {
-      path.fate = Fate::Escaped;
-      return true;
-    }
-    if (!periodic) {  // left the finite sample's box
-      path.fate = bounces > 0 ? Fate::Escaped : Fate::Missed;
-      return true;
-    }
-    if (exit == Exit::Bottom) {  // fell through a periodic tile: a leak
-      path.fate = Fate::FellThrough;
-      return true;
-    }
-    // Wrap around: re-enter the tile from the opposite side.
-    point += t_exit * direction;
-    if (exit == Exit::SideX) point.x = direction.x > 0.0 ? lower.x : upper.x;
-    if (exit == Exit::SideY) point.y = direction.y > 0.0 ? lower.y : upper.y;
-    if (exit != Exit::SideX) {  // a corner crossing wraps both axes
-      if (point.x >= upper.x && direction.x > 0.0) point.x -= period.x;
-      if (point.x <= lower.x && direction.x < 0.0) point.x += period.x;
-    }
-    if (exit != Exit::SideY) {
-      if (point.y >= upper.y && direction.y > 0.0) point.y -= period.y;
-      if (point.y <= lower.y && direction.y < 0.0) point.y += period.y;
-    }
-    previous_triangle = UINT32_MAX;
-    if (++wraps > kMaxWrapsPerPath) {
-      path.fate = Fate::Truncated;
-      return true;
-    }
-    return false;
-  };
-
+  std::array<double, kMaxWavelengths> weights;
   for (std::uint64_t chunk = first_ray; chunk < end_ray; chunk += kChunk) {
     const std::size_t chunk_rays = static_cast<std::size_t>(std::min<std::uint64_t>(kChunk, end_ray - chunk));
     for (std::size_t i = 0; i < chunk_rays; ++i) {
       const std::uint64_t ray = chunk + i;
-      Path& start = paths[i];
+      PathStart& start = starts[i];
       start.random = RayRandomStream(settings.seed, ray);
       start.below_horizon = false;
-      start.bounces = 0;
-      start.previous_triangle = UINT32_MAX;
-      start.border_distance = 0.0;
-      start.wraps = 0;
-      start.leaked = false;
-      start.fate = Fate::Running;
-      std::fill_n(&path_weights[i * wavelengths], wavelengths, 1.0);
       RayRandomStream& random = start.random;
       // Draw order per ray: [frame point (V-cavity)], [incident direction], origin u0, u1,
       // [diffuse bounces 2 each]. Each hook draws from the ray's stream only if it wants to.
@@ -520,55 +339,171 @@ void trace_block(const RunContext& run, const Facets& facets, std::uint64_t firs
       if (first_queries[i].hit.geomID != RTC_INVALID_GEOMETRY_ID) scene.prefetch(first_queries[i].hit.primID);
     }
 
-    // The chunk's paths then advance in rounds, one query each per round: all their next queries
-    // are made, the unfiltered ones traced as one stream, then each hit or exit is followed. A
-    // path's next query waits for its last hit; another path's does not, so Embree and the core
-    // overlap them. The paths are tallied in ray order once all have ended.
-    std::size_t running_count = 0;
-    for (std::size_t i = 0; i < chunk_rays; ++i) {
-      if (paths[i].below_horizon) {
-        paths[i].fate = Fate::Missed;
-      } else {
-        running[running_count++] = static_cast<std::uint8_t>(i);
-      }
-    }
-    for (bool first_round = true; running_count > 0; first_round = false) {
-      std::size_t still_running = 0, streamed = 0;
-      for (std::size_t k = 0; k < running_count; ++k) {
-        const std::size_t i = running[k];
-        Path& path = paths[i];
-        if (prepare(path)) continue;
-        running[still_running++] = static_cast<std::uint8_t>(i);
-        if (path.unfiltered && !first_round) {  // (the first queries went in the chunk's stream)
-          stream_slot[i] = static_cast<std::uint8_t>(streamed);
-          stream[streamed++] = path.lifted ? make_query(path.point + scene.lift() * scene.normal(path.previous_triangle),
-                                                        path.direction, 0.0, path.t_exit)
-                                           : make_query(path.point, path.direction, path.back_up, path.t_exit);
-        }
-      }
-      running_count = still_running;
-      if (streamed > 0) {
-        rtcIntersect1M(scene.get(), &unfiltered_context, stream.data(), static_cast<unsigned>(streamed), sizeof(RTCRayHit));
-      }
-      still_running = 0;
-      for (std::size_t k = 0; k < running_count; ++k) {
-        const std::size_t i = running[k];
-        Path& path = paths[i];
-        RTCRayHit& query = first_round ? first_queries[i] : path.unfiltered ? stream[stream_slot[i]] : filtered_query;
-        if (!follow(path, i, query)) running[still_running++] = static_cast<std::uint8_t>(i);
-      }
-      running_count = still_running;
-    }
-
     for (std::size_t i = 0; i < chunk_rays; ++i) {
       const std::uint64_t ray = chunk + i;
-      const Path& path = paths[i];
-      const double* weights = &path_weights[i * wavelengths];
-      const RayFrame& frame = target.frame_per_ray ? path.cavity_frame : target.frame;
-      const bool leaked = path.leaked;
-      const Fate fate = path.fate;
-      const int bounces = path.bounces;
-      const glm::dvec3& direction = path.direction;
+      PathStart& start = starts[i];
+      if (start.below_horizon) {
+        for (std::size_t w = 0; w < wavelengths; ++w) tally.missed[w] += 1.0;
+        continue;
+      }
+      RayRandomStream& random = start.random;
+      const RayFrame& frame = target.frame_per_ray ? start.cavity_frame : target.frame;
+      glm::dvec3 direction = start.direction, point = start.point;
+      bool first_query_done = true;  // by the chunk's stream
+      std::fill_n(weights.begin(), wavelengths, 1.0);
+      int bounces = 0;
+      std::uint32_t previous_triangle = UINT32_MAX;
+      double border_distance = 0.0;  // of the bounce point from the border of previous_triangle
+      std::uint64_t wraps = 0;
+      bool leaked = false;
+
+      enum class Fate { Escaped, Missed, FellThrough, Truncated } fate;
+      while (true) {
+        if (direction.z >= 0.0 && point.z >= upper.z) {  // above every facet, going up: gone
+          fate = Fate::Escaped;
+          break;
+        }
+        // Where the ray leaves the tracer's box if it hits nothing.
+        Exit exit;
+        const double t_exit = box_exit(point, direction, exit);
+
+        const bool after_wrap = wraps > 0 && previous_triangle == UINT32_MAX;
+        const double back_up = after_wrap ? run.wrap_back_up : (bounces > 0 ? run.back_up : 0.0);
+        // Most queries first go without the filter: the first one (from above every facet), one
+        // after a wrap (from outside the tile) and one from a bounce point clear of its triangle's
+        // border (from the point lifted off the facet, SurfaceScene::lift). If the nearest hit is
+        // then a front face beyond the back-up window and not the facet just left, or there is
+        // none, the filter would have rejected nothing before it: the answer is the filtered
+        // query's. Otherwise (a back face, an overhang, a grazing re-hit) the query is asked again
+        // with the filter and the back-up, which also notes a leak.
+        const bool lifted = previous_triangle != UINT32_MAX && border_distance >= run.clearance;
+        const bool from_above = bounces == 0 && wraps == 0;
+        RTCRayHit query;
+        bool filtered = false;
+        const auto ask_with_filter = [&] {
+          filter_state.bounce_point = point;
+          filter_state.back_window = static_cast<float>(back_up);
+          filter_state.previous_triangle = previous_triangle;
+          filter_state.nearest_back_face_t = std::numeric_limits<float>::infinity();
+          query = make_query(point, direction, back_up, t_exit);
+          filter_context.embree.filter = filter_hits;
+          rtcIntersect1(scene.get(), &filter_context.embree, &query);
+          ++tally.embree_queries;
+          filtered = true;
+        };
+        if (from_above || after_wrap || lifted) {
+          if (first_query_done) {
+            query = first_queries[i];  // traced by the chunk's stream
+          } else {
+            query = lifted ? make_query(point + scene.lift() * scene.normal(previous_triangle), direction, 0.0, t_exit)
+                           : make_query(point, direction, back_up, t_exit);
+            filter_context.embree.filter = nullptr;
+            rtcIntersect1(scene.get(), &filter_context.embree, &query);
+          }
+          ++tally.embree_queries;
+          const float window = lifted ? 0.0f : static_cast<float>(back_up);
+          if (query.hit.geomID != RTC_INVALID_GEOMETRY_ID &&
+              (query.ray.tfar < window || query.hit.primID == previous_triangle ||
+               glm::dot(glm::dvec3(query.ray.dir_x, query.ray.dir_y, query.ray.dir_z),
+                        scene.normal(query.hit.primID)) >= 0.0)) {
+            ask_with_filter();
+          }
+        } else {
+          ask_with_filter();
+        }
+        first_query_done = false;
+        bool hit = query.hit.geomID != RTC_INVALID_GEOMETRY_ID;
+        std::uint32_t triangle = query.hit.primID;
+        double hit_u = query.hit.u, hit_v = query.hit.v;
+        double t_end = hit ? query.ray.tfar : back_up + t_exit;
+        // A bounce point this close to its triangle's border may be closer to a valley line than
+        // the float ray can resolve: the facet across the valley is intersected in double.
+        if (previous_triangle != UINT32_MAX && border_distance < run.near_border) {
+          const SurfaceScene::NeighbourHit neighbour =
+              scene.nearest_concave_neighbour_hit(previous_triangle, point, direction);
+          // (With no Embree hit, t_end is where the ray leaves the box: 0 from a valley on its floor.)
+          if (neighbour.triangle != UINT32_MAX && (!hit || back_up + neighbour.t < t_end)) {
+            hit = true;
+            triangle = neighbour.triangle;
+            hit_u = neighbour.u, hit_v = neighbour.v;
+            t_end = back_up + neighbour.t;
+          }
+        }
+
+        // A ray that crossed a facet from behind before its hit (beyond the facet it just left)
+        // was inside the material: count it (a leak must never happen).
+        if (filtered && filter_state.nearest_back_face_t > back_up + run.back_up &&
+            filter_state.nearest_back_face_t < t_end - run.back_up) {
+          leaked = true;
+        }
+
+        if (hit) {
+          if (bounces == settings.max_bounces) {
+            fate = Fate::Truncated;
+            break;
+          }
+          ++bounces;
+          // A hit on a border copy lands on its tile triangle, a period away, at the same
+          // barycentric coordinates: like a wrap, but Embree saw the valley as one watertight edge.
+          triangle = scene.tile_triangle(triangle);
+          point = scene.point_on_triangle(triangle, hit_u, hit_v);
+          border_distance = scene.distance_to_border(triangle, hit_u, hit_v);
+          const glm::dvec3& normal = scene.normal(triangle);  // front side = the side the ray came from
+          if (diffuse) {
+            const double albedo = target.lambertian_albedo;
+            for (std::size_t w = 0; w < wavelengths; ++w) {
+              tally.absorbed[w] += weights[w] * (1.0 - albedo);
+              weights[w] *= albedo;
+            }
+            const double v0 = random.uniform(), v1 = random.uniform();
+            const glm::dvec3 sample_normal = glm::normalize(frame.sample_normal_from_scene * normal);
+            direction = glm::normalize(frame.scene_from_sample * cosine_weighted_direction(sample_normal, v0, v1));
+          } else if (frame.orthonormal) {
+            const double cos_theta = -glm::dot(direction, normal);
+            if constexpr (Facets::kFresnel) facets.reflect(cos_theta, weights.data(), tally.absorbed.data());
+            direction = reflect_about(-direction, normal);  // unit to rounding: |r| = |d| for a unit normal
+          } else {  // reflect in the sample frame: the scene frame is scaled (V-cavity)
+            const glm::dvec3 sample_direction = glm::normalize(frame.sample_from_scene * direction);
+            const glm::dvec3 sample_normal = glm::normalize(frame.sample_normal_from_scene * normal);
+            const double cos_theta = -glm::dot(sample_direction, sample_normal);
+            if constexpr (Facets::kFresnel) facets.reflect(cos_theta, weights.data(), tally.absorbed.data());
+            direction = glm::normalize(frame.scene_from_sample * reflect_about(-sample_direction, sample_normal));
+          }
+          previous_triangle = triangle;
+          continue;
+        }
+
+        if (exit == Exit::Top) {
+          fate = Fate::Escaped;
+          break;
+        }
+        if (!periodic) {  // left the finite sample's box
+          fate = bounces > 0 ? Fate::Escaped : Fate::Missed;
+          break;
+        }
+        if (exit == Exit::Bottom) {  // fell through a periodic tile: a leak
+          fate = Fate::FellThrough;
+          break;
+        }
+        // Wrap around: re-enter the tile from the opposite side.
+        point += t_exit * direction;
+        if (exit == Exit::SideX) point.x = direction.x > 0.0 ? lower.x : upper.x;
+        if (exit == Exit::SideY) point.y = direction.y > 0.0 ? lower.y : upper.y;
+        if (exit != Exit::SideX) {  // a corner crossing wraps both axes
+          if (point.x >= upper.x && direction.x > 0.0) point.x -= period.x;
+          if (point.x <= lower.x && direction.x < 0.0) point.x += period.x;
+        }
+        if (exit != Exit::SideY) {
+          if (point.y >= upper.y && direction.y > 0.0) point.y -= period.y;
+          if (point.y <= lower.y && direction.y < 0.0) point.y += period.y;
+        }
+        previous_triangle = UINT32_MAX;
+        if (++wraps > kMaxWrapsPerPath) {
+          fate = Fate::Truncated;
+          break;
+        }
+      }
+
       if (leaked || fate == Fate::FellThrough) ++tally.leaked_rays;
       tally.max_bounces_seen = std::max<std::uint64_t>(tally.max_bounces_seen, bounces);
       switch (fate) {
@@ -582,7 +517,7 @@ void trace_block(const RunContext& run, const Facets& facets, std::uint64_t firs
           }
           if (sink) {
             const glm::dvec3 sample_direction = glm::normalize(frame.sample_from_scene * direction);
-            sink->record({ray, sample_direction, bounces, std::span<const double>(weights, wavelengths)});
+            sink->record({ray, sample_direction, bounces, std::span<const double>(weights.data(), wavelengths)});
           }
           break;
         }
@@ -595,8 +530,6 @@ void trace_block(const RunContext& run, const Facets& facets, std::uint64_t firs
         case Fate::Truncated:
           ++tally.truncated_rays;
           for (std::size_t w = 0; w < wavelengths; ++w) tally.truncated[w] += weights[w];
-          break;
-        case Fate::Running:  // every path of the chunk has ended here
           break;
       }
     }
