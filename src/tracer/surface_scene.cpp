@@ -191,6 +191,9 @@ std::vector<std::vector<std::uint32_t>> SurfaceScene::add_border_copies() {
   std::map<std::pair<std::uint32_t, std::array<int, 2>>, std::uint32_t> copy_of;  // (original, shift) -> copy
   std::map<std::uint32_t, int> shared_corners;
   for (std::uint32_t triangle = 0; triangle < tile_triangles_; ++triangle) {
+    int corners_on_border = 0;
+    for (const std::uint32_t vertex : triangles_[triangle]) corners_on_border += on_border(points_[vertex]) ? 1 : 0;
+    if (corners_on_border < 2) continue;  // no edge on the border
     for (int sx = -1; sx <= 1; ++sx) {
       for (int sy = -1; sy <= 1; ++sy) {
         if (sx == 0 && sy == 0) continue;
