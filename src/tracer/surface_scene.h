@@ -10,7 +10,12 @@
 // as a whole if its area-weighted mean normal points down). Light travels on the front side only,
 // so an intersection filter rejects every back-face candidate: this removes self-intersection with
 // the facet just left (and with coplanar neighbours) without any origin offset along the normal,
-// which is what leaks in narrow valleys.
+// which is what leaks in narrow valleys. Only away from a triangle's border, where a small offset
+// cannot cross a neighbour's plane, does a bounce query start offset and go without the filter
+// (lift(), clearance()).
+//
+// A periodic tile whose border is a valley also holds copies of the facets across it (see
+// border_copy_count()), so that valley is a watertight edge like any other.
 #include "geometry/mesh.h"
 #include "tracer/embree_device.h"
 
