@@ -118,9 +118,14 @@ SurfaceScene::SurfaceScene(const EmbreeDevice& device, const geometry::TriMesh& 
     normals_[triangle] = normal_of(triangles_[triangle]);
     constant_along_y_ = constant_along_y_ && normals_[triangle].y == 0.0;
   }
+  // The tile triangles at each tile vertex (border copies, added next, have their own vertices).
+  std::vector<std::vector<std::uint32_t>> at_vertex(points_.size());
+  for (std::uint32_t triangle = 0; triangle < tile_triangles_; ++triangle) {
+    for (const std::uint32_t vertex : triangles_[triangle]) at_vertex[vertex].push_back(triangle);
+  }
   std::vector<std::vector<std::uint32_t>> border_neighbours;
-  if (periodic_) border_neighbours = add_border_copies();
-  prepare_tracing_records(border_neighbours);
+  if (periodic_) border_neighbours = add_border_copies(at_vertex);
+  prepare_tracing_records(at_vertex, border_neighbours);
 
   scene_ = rtcNewScene(device.get());
   // Robust: watertight, no ray slips through edges. The filter is passed per query in the
@@ -172,14 +177,10 @@ bool SurfaceScene::faces_concave(std::uint32_t triangle, const glm::dvec3& other
 // the others, and in the neighbour list it is tested in double near its border. A 1D grating's
 // border across its grooves has no such valley (the facet sharing the border edge is coplanar),
 // so a grating tile gets no copies.
-std::vector<std::vector<std::uint32_t>> SurfaceScene::add_border_copies() {
+std::vector<std::vector<std::uint32_t>> SurfaceScene::add_border_copies(const std::vector<std::vector<std::uint32_t>>& at_vertex) {
   const glm::dvec2 period = this->period();
   // Vertices on the wrap planes, by position (exact: float coordinates).
   std::map<std::array<double, 3>, std::vector<std::uint32_t>> border_vertices;
-  std::vector<std::vector<std::uint32_t>> at_vertex(points_.size());
-  for (std::uint32_t triangle = 0; triangle < tile_triangles_; ++triangle) {
-    for (const std::uint32_t vertex : triangles_[triangle]) at_vertex[vertex].push_back(triangle);
-  }
   const auto on_border = [&](const glm::dvec3& p) {
     return p.x == lower_.x || p.x == upper_.x || p.y == lower_.y || p.y == upper_.y;
   };
@@ -202,8 +203,8 @@ std::vector<std::vector<std::uint32_t>> SurfaceScene::add_border_copies() {
         // `shift` touches `triangle` there.
         shared_corners.clear();
         for (const std::uint32_t vertex : triangles_[triangle]) {
-          const glm::dvec3 p = points_[vertex] - shift;
           if (!on_border(points_[vertex])) continue;
+          const glm::dvec3 p = points_[vertex] - shift;
           const auto found = border_vertices.find({p.x, p.y, p.z});
           if (found == border_vertices.end()) continue;
           std::vector<std::uint32_t> touching;
@@ -238,10 +239,10 @@ std::vector<std::vector<std::uint32_t>> SurfaceScene::add_border_copies() {
   return border_neighbours;
 }
 
-void SurfaceScene::prepare_tracing_records(const std::vector<std::vector<std::uint32_t>>& border_neighbours) {
+void SurfaceScene::prepare_tracing_records(const std::vector<std::vector<std::uint32_t>>& at_vertex,
+                                           const std::vector<std::vector<std::uint32_t>>& border_neighbours) {
   const std::size_t count = triangles_.size();  // the tile's, then the border copies
   records_.resize(count);
-  std::vector<std::vector<std::uint32_t>> at_vertex(points_.size());
   for (std::uint32_t triangle = 0; triangle < count; ++triangle) {
     const auto& c = triangles_[triangle];
     TriangleRecord& record = records_[triangle];
@@ -255,9 +256,6 @@ void SurfaceScene::prepare_tracing_records(const std::vector<std::vector<std::ui
     }
     // Rounded down, so distance_to_border stays a lower bound.
     record.min_height = std::nextafter(static_cast<float>(min_height), 0.0f);
-    if (triangle < tile_triangles_) {
-      for (int k = 0; k < 3; ++k) at_vertex[c[k]].push_back(triangle);
-    }
   }
 
   // Float rounding of a point of the scene (all three coordinates at the largest magnitude).

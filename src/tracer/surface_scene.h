@@ -150,8 +150,10 @@ class SurfaceScene {
   // Is a plane (through other_corner) a concave neighbour of `triangle`: not coplanar, and some
   // corner of `triangle` in front of it (across a valley, not a ridge)?
   bool faces_concave(std::uint32_t triangle, const glm::dvec3& other_normal, const glm::dvec3& other_corner) const;
-  std::vector<std::vector<std::uint32_t>> add_border_copies();  // returns each tile triangle's copies it faces
-  void prepare_tracing_records(const std::vector<std::vector<std::uint32_t>>& border_neighbours);
+  // at_vertex[v]: the tile triangles with corner v. Returns each tile triangle's copies it faces.
+  std::vector<std::vector<std::uint32_t>> add_border_copies(const std::vector<std::vector<std::uint32_t>>& at_vertex);
+  void prepare_tracing_records(const std::vector<std::vector<std::uint32_t>>& at_vertex,
+                               const std::vector<std::vector<std::uint32_t>>& border_neighbours);
 
   RTCScene scene_ = nullptr;
   bool periodic_ = false;
