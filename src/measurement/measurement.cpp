@@ -6,8 +6,8 @@
 #include "numerics/sobol.h"
 
 #include <chrono>
-#include <memory>
 #include <cmath>
+#include <memory>
 #include <stdexcept>
 
 namespace gonio::measurement {
@@ -32,7 +32,7 @@ std::uint64_t replicate_seed(std::uint64_t seed, int replicate) {
 
 // A large mesh's BVH and triangle records do not fit in cache, so rays that land far apart on it
 // each wait for memory. Above this many triangles a replicate's Sobol points are traced in
-// spatial order (sobol_indices_in_spatial_order); below it the ordering would cost more than it saves.
+// spatial order (sobol_points_in_spatial_order); below it the ordering would cost more than it saves.
 constexpr std::size_t kSpatialOrderTriangles = 16384;
 
 // Interleaves the bits of x and y (16 each): the Morton (Z-order) key of a cell of a 2^16 grid.
@@ -46,25 +46,34 @@ std::uint32_t morton_key(std::uint32_t x, std::uint32_t y) {
   return spread(x) | (spread(y) << 1);
 }
 
-// The Sobol indices 0 .. count−1 of a replicate, ordered along the Z-order curve of their entry
-// points (pair 0), or along x on a surface constant along y (where y does not matter, as the
-// tracer's own strata). Ray r then takes index order[r] in every Sobol pair it draws from, so the
+// A replicate's Sobol point in spatial order: its index and its entry point (pair 0), kept so
+// the entry point is not evaluated again for the ray.
+struct OrderedSobolPoint {
+  glm::dvec2 entry;
+  std::uint32_t index;
+};
+
+// The Sobol points 0 .. count−1 of a replicate, ordered along the Z-order curve of their entry
+// points, or along x on a surface constant along y (where y does not matter, as the tracer's own
+// strata). Ray r then takes point r's index in every other Sobol pair it draws from, so the
 // replicate traces the same point set, and its estimate is the same up to the order of the sums,
 // but consecutive rays meet neighbouring facets.
-std::vector<std::uint32_t> sobol_indices_in_spatial_order(std::uint32_t count, std::uint32_t scramble,
-                                                          bool constant_along_y) {
-  std::vector<std::uint64_t> keyed(count);
+std::vector<OrderedSobolPoint> sobol_points_in_spatial_order(std::uint32_t count, std::uint32_t scramble,
+                                                             bool constant_along_y) {
+  std::vector<std::pair<std::uint32_t, OrderedSobolPoint>> keyed(count);
   for (std::uint32_t index = 0; index < count; ++index) {
     const glm::dvec2 u = numerics::sobol_owen_2d(index, 0, scramble);
-    const std::uint64_t key = constant_along_y
-                                  ? static_cast<std::uint32_t>(u.x * 4294967296.0)
-                                  : morton_key(static_cast<std::uint32_t>(u.x * 65536.0), static_cast<std::uint32_t>(u.y * 65536.0));
-    keyed[index] = (key << 32) | index;
+    const std::uint32_t key = constant_along_y ? static_cast<std::uint32_t>(u.x * 4294967296.0)
+                                               : morton_key(static_cast<std::uint32_t>(u.x * 65536.0),
+                                                            static_cast<std::uint32_t>(u.y * 65536.0));
+    keyed[index] = {key, {u, index}};
   }
-  std::sort(keyed.begin(), keyed.end());
-  std::vector<std::uint32_t> order(count);
-  for (std::uint32_t r = 0; r < count; ++r) order[r] = static_cast<std::uint32_t>(keyed[r]);
-  return order;
+  std::sort(keyed.begin(), keyed.end(), [](const auto& a, const auto& b) {
+    return a.first != b.first ? a.first < b.first : a.second.index < b.second.index;
+  });
+  std::vector<OrderedSobolPoint> ordered(count);
+  for (std::uint32_t r = 0; r < count; ++r) ordered[r] = keyed[r].second;
+  return ordered;
 }
 
 // Where the beam meets the sample, as the tracer's unit-square entry coordinates.
@@ -225,13 +234,13 @@ LightPositionTrace trace_light_position(const tracer::TracedSample& sample, cons
     trace_settings.tally_bounce_energy = false;
     const std::uint32_t scramble = static_cast<std::uint32_t>(trace_settings.seed);
     // The Sobol index of each ray: its own, or the spatial order's on a large mesh.
-    std::shared_ptr<const std::vector<std::uint32_t>> order;
+    std::shared_ptr<const std::vector<OrderedSobolPoint>> ordered;
     if (spatial_order) {
-      order = std::make_shared<const std::vector<std::uint32_t>>(sobol_indices_in_spatial_order(
+      ordered = std::make_shared<const std::vector<OrderedSobolPoint>>(sobol_points_in_spatial_order(
           static_cast<std::uint32_t>(trace_settings.rays), scramble, sample.scene().constant_along_y()));
     }
-    const auto sobol_index = [order](std::uint64_t ray) {
-      return order ? (*order)[ray] : static_cast<std::uint32_t>(ray);
+    const auto sobol_index = [ordered](std::uint64_t ray) {
+      return ordered ? (*ordered)[ray].index : static_cast<std::uint32_t>(ray);
     };
     if (trace.sobol_cavities)
       trace_settings.frame_point = [scramble, sobol_index](std::uint64_t ray, RayRandomStream&) {
@@ -246,10 +255,12 @@ LightPositionTrace trace_light_position(const tracer::TracedSample& sample, cons
         for (std::uint64_t ray = 0; ray < trace_settings.rays; ++ray)
           below_horizon_rays += beam(ray, static_cast<std::uint32_t>(ray)).z > 0.0 ? 0.0 : 1.0;  // any order: a count
     }
-    trace_settings.entry_point = [sobol, scramble, footprint, sobol_index](std::uint64_t ray, RayRandomStream& random) {
+    trace_settings.entry_point = [sobol, scramble, footprint, ordered](std::uint64_t ray, RayRandomStream& random) {
       glm::dvec2 u;
-      if (sobol) {
-        u = numerics::sobol_owen_2d(sobol_index(ray), 0, scramble);
+      if (ordered) {
+        u = (*ordered)[ray].entry;
+      } else if (sobol) {
+        u = numerics::sobol_owen_2d(static_cast<std::uint32_t>(ray), 0, scramble);
       } else {
         u.x = random.uniform();
         u.y = random.uniform();
