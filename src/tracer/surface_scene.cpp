@@ -4,6 +4,7 @@
 #include <cmath>
 #include <limits>
 #include <map>
+#include <unordered_map>
 #include <stdexcept>
 #include <string>
 
@@ -180,7 +181,14 @@ bool SurfaceScene::faces_concave(std::uint32_t triangle, const glm::dvec3& other
 std::vector<std::vector<std::uint32_t>> SurfaceScene::add_border_copies(const std::vector<std::vector<std::uint32_t>>& at_vertex) {
   const glm::dvec2 period = this->period();
   // Vertices on the wrap planes, by position (exact: float coordinates).
-  std::map<std::array<double, 3>, std::vector<std::uint32_t>> border_vertices;
+  struct PositionHash {  // std::hash<double> gives 0.0 and −0.0 the same hash, as == has them equal
+    std::size_t operator()(const std::array<double, 3>& p) const {
+      std::size_t hash = 0;
+      for (const double coordinate : p) hash = hash * 0x9E3779B97F4A7C15ull + std::hash<double>{}(coordinate);
+      return hash;
+    }
+  };
+  std::unordered_map<std::array<double, 3>, std::vector<std::uint32_t>, PositionHash> border_vertices;
   const auto on_border = [&](const glm::dvec3& p) {
     return p.x == lower_.x || p.x == upper_.x || p.y == lower_.y || p.y == upper_.y;
   };
@@ -190,7 +198,7 @@ std::vector<std::vector<std::uint32_t>> SurfaceScene::add_border_copies(const st
   }
   std::vector<std::vector<std::uint32_t>> border_neighbours(tile_triangles_);
   std::map<std::pair<std::uint32_t, std::array<int, 2>>, std::uint32_t> copy_of;  // (original, shift) -> copy
-  std::map<std::uint32_t, int> shared_corners;
+  std::vector<std::uint32_t> touching;  // tile triangles at a twin corner, with repeats
   for (std::uint32_t triangle = 0; triangle < tile_triangles_; ++triangle) {
     int corners_on_border = 0;
     for (const std::uint32_t vertex : triangles_[triangle]) corners_on_border += on_border(points_[vertex]) ? 1 : 0;
@@ -199,21 +207,32 @@ std::vector<std::vector<std::uint32_t>> SurfaceScene::add_border_copies(const st
       for (int sy = -1; sy <= 1; ++sy) {
         if (sx == 0 && sy == 0) continue;
         const glm::dvec3 shift(sx * period.x, sy * period.y, 0.0);
+        // A corner p whose twin p − shift can be a tile vertex lies on the wrap plane the shift
+        // crosses (the upper x plane for sx = 1, ...). An edge across the border needs two.
+        const auto crosses = [&](const glm::dvec3& p) {
+          return (sx == 0 || p.x == (sx > 0 ? upper_.x : lower_.x)) && (sy == 0 || p.y == (sy > 0 ? upper_.y : lower_.y));
+        };
+        int crossing_corners = 0;
+        for (const std::uint32_t vertex : triangles_[triangle]) crossing_corners += crosses(points_[vertex]) ? 1 : 0;
+        if (crossing_corners < 2) continue;
         // Tile triangles with a corner at (a corner of `triangle`) − shift: their copy moved by
-        // `shift` touches `triangle` there.
-        shared_corners.clear();
+        // `shift` touches `triangle` there. Each is listed once per corner it shares.
+        touching.clear();
         for (const std::uint32_t vertex : triangles_[triangle]) {
-          if (!on_border(points_[vertex])) continue;
+          if (!crosses(points_[vertex])) continue;
           const glm::dvec3 p = points_[vertex] - shift;
           const auto found = border_vertices.find({p.x, p.y, p.z});
           if (found == border_vertices.end()) continue;
-          std::vector<std::uint32_t> touching;
+          const std::size_t first = touching.size();
           for (const std::uint32_t twin : found->second) touching.insert(touching.end(), at_vertex[twin].begin(), at_vertex[twin].end());
-          std::sort(touching.begin(), touching.end());
-          touching.erase(std::unique(touching.begin(), touching.end()), touching.end());
-          for (const std::uint32_t other : touching) ++shared_corners[other];
+          std::sort(touching.begin() + first, touching.end());
+          touching.erase(std::unique(touching.begin() + first, touching.end()), touching.end());
         }
-        for (const auto& [other, corners] : shared_corners) {
+        std::sort(touching.begin(), touching.end());
+        for (std::size_t i = 0; i < touching.size();) {
+          const std::uint32_t other = touching[i];
+          std::size_t corners = 0;
+          while (i < touching.size() && touching[i] == other) ++i, ++corners;
           if (corners < 2) continue;  // an edge across the border, not just a vertex
           // The copy's plane is the original's, moved by `shift` (exact: the shift is in the plane z = 0).
           if (!faces_concave(triangle, normals_[other], points_[triangles_[other][0]] + shift)) continue;
