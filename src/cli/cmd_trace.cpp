@@ -5,7 +5,8 @@
 //   rays, seconds (tracing, scene build excluded), rays_per_second, scene_build_seconds,
 //   escaped, absorbed, truncated, missed, leaked   fractions of the incident energy
 //   bounce_energy [E1, E2, ...]   Ek = fraction leaving after exactly k bounces
-//   max_bounces_seen, leaked_rays, truncated_rays, sample, theta_i_deg, phi_i_deg, seed,
+//   max_bounces_seen, leaked_rays, truncated_rays, embree_queries, filtered_queries (the part of
+//   them asked with the intersection filter), sample, theta_i_deg, phi_i_deg, seed,
 //   max_bounces, material, wavelengths_nm, eta ([n, k] per wavelength), used {...}
 // With several --wavelength values every energy figure becomes an array with one entry per
 // wavelength (in the order given), and bounce_energy an array of such arrays (one per k).
@@ -83,6 +84,8 @@ int run_trace(const TraceOptions& options) {
       {"max_bounces_seen", energy.max_bounces_seen},
       {"leaked_rays", energy.leaked_rays},
       {"truncated_rays", energy.truncated_rays},
+      {"embree_queries", energy.embree_queries},
+      {"filtered_queries", energy.filtered_queries},
       {"sample", options.sample.sample},
       {"theta_i_deg", options.theta_i_deg},
       {"phi_i_deg", options.phi_i_deg},

@@ -58,6 +58,7 @@ void EnergyTally::add(const EnergyTally& other) {
   leaked_rays += other.leaked_rays;
   truncated_rays += other.truncated_rays;
   embree_queries += other.embree_queries;
+  filtered_queries += other.filtered_queries;
   max_bounces_seen = std::max(max_bounces_seen, other.max_bounces_seen);
 }
 
@@ -72,10 +73,6 @@ constexpr double kBackUpRelative = 1e-6;
 // After a wrap the origin is backed up further, out of the tile where there is no geometry: a ray
 // re-entering exactly through a border vertex needs it (1e-6 lets such rays slip, see the tests).
 constexpr double kWrapBackUpRelative = 1e-5;
-// A bounce point within this distance (× tile scale) of its triangle's border is tested against
-// the triangle's concave neighbours in double precision (SurfaceScene::nearest_concave_neighbour_hit):
-// the float ray's origin is only good to ~6e-8 × scale, and it is backed up by kBackUpRelative.
-constexpr double kNearBorderRelative = 2.5e-7;
 // A ray still wrapping around the tile after this many crossings travels (numerically) parallel
 // to the surface, e.g. along a groove, and would wrap forever: its energy is reported as truncated.
 // (A grazing 89.9° ray along 85° grooves needs ~3300 crossings to reach the valley.)
@@ -202,8 +199,6 @@ struct RunContext {
   EntryStrata strata;                 // the default entry points
   double back_up;       // after a bounce
   double wrap_back_up;  // after re-entering the tile (outside the tile there is nothing to hit)
-  double near_border;   // bounce points closer than this to their triangle's border check its neighbours
-  double clearance;     // bounce points at least this far from it leave by an unfiltered, lifted query
 };
 
 enum class Exit { None, Top, Bottom, SideX, SideY };
@@ -353,7 +348,7 @@ void trace_block(const RunContext& run, const Facets& facets, std::uint64_t firs
       std::fill_n(weights.begin(), wavelengths, 1.0);
       int bounces = 0;
       std::uint32_t previous_triangle = UINT32_MAX;
-      double border_distance = 0.0;  // of the bounce point from the border of previous_triangle
+      bool near_border = false;  // the bounce point, on previous_triangle (SurfaceScene::near_border)
       std::uint64_t wraps = 0;
       bool leaked = false;
 
@@ -376,7 +371,7 @@ void trace_block(const RunContext& run, const Facets& facets, std::uint64_t firs
         // none, the filter would have rejected nothing before it: the answer is the filtered
         // query's. Otherwise (a back face, an overhang, a grazing re-hit) the query is asked again
         // with the filter and the back-up, which also notes a leak.
-        const bool lifted = previous_triangle != UINT32_MAX && border_distance >= run.clearance;
+        const bool lifted = previous_triangle != UINT32_MAX && !near_border;
         const bool from_above = bounces == 0 && wraps == 0;
         RTCRayHit query;
         bool filtered = false;
@@ -389,6 +384,7 @@ void trace_block(const RunContext& run, const Facets& facets, std::uint64_t firs
           filter_context.embree.filter = filter_hits;
           rtcIntersect1(scene.get(), &filter_context.embree, &query);
           ++tally.embree_queries;
+          ++tally.filtered_queries;
           filtered = true;
         };
         if (from_above || after_wrap || lifted) {
@@ -416,9 +412,9 @@ void trace_block(const RunContext& run, const Facets& facets, std::uint64_t firs
         std::uint32_t triangle = query.hit.primID;
         double hit_u = query.hit.u, hit_v = query.hit.v;
         double t_end = hit ? query.ray.tfar : back_up + t_exit;
-        // A bounce point this close to its triangle's border may be closer to a valley line than
-        // the float ray can resolve: the facet across the valley is intersected in double.
-        if (previous_triangle != UINT32_MAX && border_distance < run.near_border) {
+        // A bounce point near its triangle's border may be closer to a valley line than the float
+        // ray can resolve: the facet across the valley is intersected in double.
+        if (previous_triangle != UINT32_MAX && near_border) {
           const SurfaceScene::NeighbourHit neighbour =
               scene.nearest_concave_neighbour_hit(previous_triangle, point, direction);
           // (With no Embree hit, t_end is where the ray leaves the box: 0 from a valley on its floor.)
@@ -447,7 +443,7 @@ void trace_block(const RunContext& run, const Facets& facets, std::uint64_t firs
           // barycentric coordinates: like a wrap, but Embree saw the valley as one watertight edge.
           triangle = scene.tile_triangle(triangle);
           point = scene.point_on_triangle(triangle, hit_u, hit_v);
-          border_distance = scene.distance_to_border(triangle, hit_u, hit_v);
+          near_border = scene.near_border(triangle, hit_u, hit_v);
           const glm::dvec3& normal = scene.normal(triangle);  // front side = the side the ray came from
           if (diffuse) {
             const double albedo = target.lambertian_albedo;
@@ -573,8 +569,6 @@ TraceResult run_blocks(const TraceTarget& target, const TraceSettings& settings,
   run.strata = default_entry_strata(*target.scene, settings.rays);
   run.back_up = kBackUpRelative * target.scene->scale();
   run.wrap_back_up = kWrapBackUpRelative * target.scene->scale();
-  run.near_border = kNearBorderRelative * target.scene->scale();
-  run.clearance = std::max(run.near_border, target.scene->clearance());
 
   const std::size_t wavelengths = facets.wavelengths();
   const std::size_t blocks = (settings.rays + settings.block_size - 1) / settings.block_size;

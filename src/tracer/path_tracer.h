@@ -135,7 +135,8 @@ struct EnergyTally {
   std::uint64_t leaked_rays = 0;      // rays that crossed a facet from behind or fell through: must be 0
   std::uint64_t truncated_rays = 0;
   std::uint64_t max_bounces_seen = 0;
-  std::uint64_t embree_queries = 0;  // rtcIntersect calls (bounce rays + wrap-around continuations)
+  std::uint64_t embree_queries = 0;    // rtcIntersect calls (bounce rays + wrap-around continuations)
+  std::uint64_t filtered_queries = 0;  // of those, asked with the intersection filter (near a border, or again)
 
   explicit EnergyTally(std::size_t wavelengths = 1);
   std::size_t wavelengths() const { return escaped.size(); }

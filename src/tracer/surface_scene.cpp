@@ -20,6 +20,10 @@ constexpr double kLeakTolerance = 1e-9;
 // A plane hit counts as inside a neighbour triangle up to this barycentric margin (a hit right on
 // the shared valley line may round to either side).
 constexpr double kInsideTolerance = 1e-9;
+// A bounce point within this distance (× tile scale) of its triangle's border is tested against
+// the triangle's concave neighbours in double precision (nearest_concave_neighbour_hit): the float
+// ray's origin is only good to ~6e-8 × scale, and a filtered query backs it up by 1e-6 × scale.
+constexpr double kNearBorderRelative = 2.5e-7;
 
 glm::dvec3 to_glm(const OpenMesh::Vec3d& p) { return {p[0], p[1], p[2]}; }
 
@@ -262,6 +266,7 @@ void SurfaceScene::prepare_tracing_records(const std::vector<std::vector<std::ui
                                            const std::vector<std::vector<std::uint32_t>>& border_neighbours) {
   const std::size_t count = triangles_.size();  // the tile's, then the border copies
   records_.resize(count);
+  std::vector<double> min_heights(count);
   for (std::uint32_t triangle = 0; triangle < count; ++triangle) {
     const auto& c = triangles_[triangle];
     TriangleRecord& record = records_[triangle];
@@ -273,8 +278,7 @@ void SurfaceScene::prepare_tracing_records(const std::vector<std::vector<std::ui
       const double edge = glm::length(points_[c[(k + 2) % 3]] - points_[c[(k + 1) % 3]]);
       min_height = std::min(min_height, edge > 0.0 ? twice_area / edge : 0.0);
     }
-    // Rounded down, so distance_to_border stays a lower bound.
-    record.min_height = std::nextafter(static_cast<float>(min_height), 0.0f);
+    min_heights[triangle] = min_height;
   }
 
   // Float rounding of a point of the scene (all three coordinates at the largest magnitude).
@@ -282,7 +286,7 @@ void SurfaceScene::prepare_tracing_records(const std::vector<std::vector<std::ui
   for (const glm::dvec3& p : points_) largest_coordinate = std::max({largest_coordinate, std::abs(p.x), std::abs(p.y), std::abs(p.z)});
   const double rounding = std::sqrt(3.0) * std::ldexp(largest_coordinate, -23);
   lift_ = 4.0 * rounding;
-  clearance_ = 0.0;
+  near_border_distance_ = kNearBorderRelative * scale_;
 
   neighbour_begin_.assign(1, 0);
   std::vector<std::uint32_t> candidates;
@@ -299,6 +303,7 @@ void SurfaceScene::prepare_tracing_records(const std::vector<std::vector<std::ui
     if (!border_neighbours.empty()) {
       candidates.insert(candidates.end(), border_neighbours[triangle].begin(), border_neighbours[triangle].end());
     }
+    double clearance = near_border_distance_;
     for (const std::uint32_t other : candidates) {
       concave_neighbours_.push_back(other);
       // A point of `triangle` at distance r from the valley line is r·sin from the neighbour's
@@ -308,10 +313,13 @@ void SurfaceScene::prepare_tracing_records(const std::vector<std::vector<std::ui
       const double sin_normals = glm::length(glm::cross(normals_[triangle], normals_[other]));
       const double approach = rounding - lift_ * cos_normals;
       if (approach > 0.0) {
-        clearance_ = std::max(clearance_, sin_normals > 0.0 ? 2.0 * approach / sin_normals
-                                                            : std::numeric_limits<double>::infinity());
+        clearance = std::max(clearance, sin_normals > 0.0 ? 2.0 * approach / sin_normals
+                                                          : std::numeric_limits<double>::infinity());
       }
     }
+    // Rounded up, so near_border() errs on the safe side (a degenerate triangle is near everywhere).
+    records_[triangle].near_border_barycentric =
+        std::nextafter(static_cast<float>(clearance / min_heights[triangle]), std::numeric_limits<float>::infinity());
     neighbour_begin_.push_back(static_cast<std::uint32_t>(concave_neighbours_.size()));
   }
 }

@@ -12,7 +12,7 @@
 // the facet just left (and with coplanar neighbours) without any origin offset along the normal,
 // which is what leaks in narrow valleys. Only away from a triangle's border, where a small offset
 // cannot cross a neighbour's plane, does a bounce query start offset and go without the filter
-// (lift(), clearance()).
+// (lift(), near_border()).
 //
 // A periodic tile whose border is a valley also holds copies of the facets across it (see
 // border_copy_count()), so that valley is a watertight edge like any other.
@@ -114,11 +114,15 @@ class SurfaceScene {
     const glm::dvec3 p0 = record.corner(0);
     return p0 + u * (record.corner(1) - p0) + v * (record.corner(2) - p0);
   }
-  // A lower bound of the distance (in the plane) from the point at barycentric (u, v) to the
-  // nearest edge of `triangle`.
-  double distance_to_border(std::uint32_t triangle, double u, double v) const {
-    return std::min({1.0 - u - v, u, v}) * static_cast<double>(records_[triangle].min_height);
+  // Is the point of `triangle` at barycentric (u, v) near its border: possibly closer to it than
+  // the triangle's clearance (below) or than near_border_distance(), whichever is larger? A bounce
+  // point there leaves by a filtered query and is tested against the concave neighbours in double.
+  bool near_border(std::uint32_t triangle, double u, double v) const {
+    return std::min({1.0 - u - v, u, v}) < static_cast<double>(records_[triangle].near_border_barycentric);
   }
+  // Closer than this to a valley line, a float ray cannot tell on which side of it it passes
+  // (its origin is good to ~6e-8 × scale, and a filtered query backs it up by 1e-6 × scale).
+  double near_border_distance() const { return near_border_distance_; }
 
   // The nearest hit, in double precision, of the ray p + t·d (t ≥ 0) on a concave neighbour of
   // `triangle` (a triangle sharing a vertex with it, not coplanar, that p on `triangle` faces, as
@@ -136,14 +140,13 @@ class SurfaceScene {
   // A bounce query without the intersection filter (the tracer's fast path). Its origin is the
   // bounce point lifted by lift() along the facet normal instead of backed up along the ray:
   // 4× the worst float rounding of a scene coordinate, so the float origin is strictly in front
-  // of the facet and the ray cannot meet it again. It is asked only from bounce points at least
-  // clearance() from their triangle's border: there the lifted float origin is also in front of
-  // every concave neighbour's plane (the closest is the one across the sharpest valley, whose
-  // plane a lift can approach), so the float ray meets what the exact ray meets, nearest first,
-  // and the filter has nothing to reject. (Anything else it meets, a back face say, is asked
-  // again with the filter.)
+  // of the facet and the ray cannot meet it again. It is asked only from bounce points not
+  // near_border(): at least the triangle's clearance from its border, where the lifted float
+  // origin is also in front of every concave neighbour's plane. The clearance is set per triangle
+  // by its sharpest valley, the one whose plane a lift can approach; a valley of 90° or wider
+  // needs none. So the float ray meets what the exact ray meets, nearest first, and the filter
+  // has nothing to reject. (Anything else it meets, a back face say, is asked again with the filter.)
   double lift() const { return lift_; }
-  double clearance() const { return clearance_; }
 
  private:
   glm::dvec3 normal_of(const std::array<std::uint32_t, 3>& corners) const;  // unit, facing up (0 if degenerate)
@@ -160,7 +163,7 @@ class SurfaceScene {
   bool constant_along_y_ = false;
   glm::dvec3 offset_{0.0}, lower_{0.0}, upper_{0.0};
   double start_height_ = 0.0, scale_ = 1.0;
-  double lift_ = 0.0, clearance_ = 0.0;
+  double lift_ = 0.0, near_border_distance_ = 0.0;
   double orientation_ = 1.0;          // −1: the mesh's winding faces down, its normals are flipped
   std::vector<glm::dvec3> points_;    // the float vertices, as doubles (the tile's, then the copies')
   std::vector<std::array<std::uint32_t, 3>> triangles_;  // the tile's, then the border copies
@@ -173,7 +176,10 @@ class SurfaceScene {
   struct alignas(64) TriangleRecord {
     glm::dvec3 normal{0.0};
     std::array<glm::vec3, 3> corners{};
-    float min_height = 0.0f;  // the least distance of a corner from the opposite edge
+    // The least barycentric coordinate of a point not near_border(): the larger of the triangle's
+    // clearance and near_border_distance(), over its least height (a corner's distance from the
+    // opposite edge), rounded up. (Set for tile triangles: a hit on a border copy lands on its own.)
+    float near_border_barycentric = 0.0f;
     glm::dvec3 corner(int k) const { return glm::dvec3(corners[k]); }
   };
   static_assert(sizeof(TriangleRecord) == 64);

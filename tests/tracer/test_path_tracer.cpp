@@ -102,6 +102,37 @@ TEST(UnfilteredQueries, ABounceAwayFromBordersCostsOneQuery) {
   EXPECT_LE(result.energy.embree_queries, 3 * rays + rays / 1000);
 }
 
+// The clearance a bounce point needs for a lifted, unfiltered query is set per triangle by its own
+// sharpest valley: a wide valley needs none beyond near_border_distance(), even in a tile that
+// also holds a sharp one. Two grooves, 80° and 20°; rays at normal incidence hit a facet a few
+// near_border_distance()s from its valley: inside the 80° valley's clearance (~4e-6 here, ~3x
+// more), outside the 20° valley's. From the 20° groove every path leaves after one bounce by two
+// unfiltered queries; in the 80° groove the same distance takes the filter.
+TEST(UnfilteredQueries, TheClearanceIsSetByTheTrianglesOwnValleys) {
+  const double sharp = 80.0, wide = 20.0;
+  const auto depth = [](double angle_deg) { return -0.25 * std::tan(radians_from_degrees(angle_deg)); };
+  Fixture f(profile_tile({0.0, 0.25, 0.5, 0.75, 1.0}, {0.0, depth(sharp), 0.0, depth(wide), 0.0}));
+  const double in_plane = 4.0 * f.scene.near_border_distance();
+  const std::uint64_t rays = 2000;
+  const auto near_valley = [&](double valley_x, double angle_deg) {
+    auto settings = settings_at(0.0, 0.0, rays);
+    const double offset = in_plane * std::cos(radians_from_degrees(angle_deg));  // horizontal
+    settings.entry_point = [=](std::uint64_t ray, RayRandomStream& random) {
+      return glm::dvec2(valley_x + (ray % 2 == 0 ? offset : -offset), 0.25 + 0.5 * random.uniform());
+    };
+    return trace(f.target, settings);
+  };
+  const auto wide_groove = near_valley(0.75, wide);
+  ASSERT_EQ(wide_groove.energy.bounce_energy.size(), 2u);
+  EXPECT_EQ(wide_groove.energy.bounce_energy[1][0], 1.0);
+  EXPECT_EQ(wide_groove.energy.embree_queries, 2 * rays);
+  EXPECT_EQ(wide_groove.energy.filtered_queries, 0u);
+  const auto sharp_groove = near_valley(0.25, sharp);
+  EXPECT_GE(sharp_groove.energy.filtered_queries, rays);
+  EXPECT_EQ(sharp_groove.energy.leaked_rays, 0u);
+  EXPECT_EQ(sharp_groove.energy.escaped[0], 1.0);
+}
+
 namespace {
 
 // A bumpy profile: an irregular heightfield with valleys and ridges of many angles (up to ~80°).
