@@ -264,6 +264,8 @@ void trace_block(const RunContext& run, const Facets& facets, std::uint64_t firs
     RayRandomStream random{0, 0};
     RayFrame cavity_frame;
     glm::dvec3 direction{0.0}, point{0.0};
+    double t_exit = 0.0;  // where the first query leaves the box if it hits nothing
+    Exit exit = Exit::None;
     bool below_horizon = false;
   };
   constexpr std::size_t kChunk = 64;
@@ -325,8 +327,8 @@ void trace_block(const RunContext& run, const Facets& facets, std::uint64_t firs
         if (point.x < lower.x || point.x >= upper.x) point.x -= period.x * std::floor((point.x - lower.x) / period.x);
         if (point.y < lower.y || point.y >= upper.y) point.y -= period.y * std::floor((point.y - lower.y) / period.y);
       }
-      Exit exit;
-      first_queries[i] = make_query(point, direction, 0.0, box_exit(point, direction, exit));
+      start.t_exit = box_exit(point, direction, start.exit);
+      first_queries[i] = make_query(point, direction, 0.0, start.t_exit);
     }
     rtcIntersect1M(scene.get(), &coherent_context, first_queries.data(), static_cast<unsigned>(chunk_rays),
                    sizeof(RTCRayHit));
@@ -359,8 +361,8 @@ void trace_block(const RunContext& run, const Facets& facets, std::uint64_t firs
           break;
         }
         // Where the ray leaves the tracer's box if it hits nothing.
-        Exit exit;
-        const double t_exit = box_exit(point, direction, exit);
+        Exit exit = start.exit;
+        const double t_exit = first_query_done ? start.t_exit : box_exit(point, direction, exit);
 
         const bool after_wrap = wraps > 0 && previous_triangle == UINT32_MAX;
         const double back_up = after_wrap ? run.wrap_back_up : (bounces > 0 ? run.back_up : 0.0);
