@@ -84,7 +84,7 @@ struct UnitReflectance {
   static constexpr bool kFresnel = false;
   std::size_t count = 1;
   std::size_t wavelengths() const { return count; }
-  void reflect(double /*cos_theta*/, double* /*weights*/, double* /*absorbed*/) const {}
+  void reflectances(double /*cos_theta*/, double* reflectance) const { std::fill_n(reflectance, count, 1.0); }
 };
 
 // Unpolarized (Rs + Rp)/2 at every bounce: this ignores the polarization that one bounce gives the
@@ -136,23 +136,15 @@ struct FresnelOneWavelength {
   static constexpr bool kFresnel = true;
   ConductorFresnel fresnel;
   std::size_t wavelengths() const { return 1; }
-  void reflect(double cos_theta, double* weights, double* absorbed) const {
-    const double reflectance = fresnel.reflectance(cos_theta);
-    absorbed[0] += weights[0] * (1.0 - reflectance);
-    weights[0] *= reflectance;
-  }
+  void reflectances(double cos_theta, double* reflectance) const { reflectance[0] = fresnel.reflectance(cos_theta); }
 };
 
 struct FresnelSpectral {
   static constexpr bool kFresnel = true;
   std::vector<ConductorFresnel> fresnel;
   std::size_t wavelengths() const { return fresnel.size(); }
-  void reflect(double cos_theta, double* weights, double* absorbed) const {
-    for (std::size_t w = 0; w < fresnel.size(); ++w) {
-      const double reflectance = fresnel[w].reflectance(cos_theta);
-      absorbed[w] += weights[w] * (1.0 - reflectance);
-      weights[w] *= reflectance;
-    }
+  void reflectances(double cos_theta, double* reflectance) const {
+    for (std::size_t w = 0; w < fresnel.size(); ++w) reflectance[w] = fresnel[w].reflectance(cos_theta);
   }
 };
 
@@ -281,8 +273,52 @@ void trace_block(const RunContext& run, const Facets& facets, std::uint64_t firs
   const glm::dvec3 common_direction = glm::normalize(target.frame.scene_from_sample * run.towards_surface_sample);
   const glm::dvec3 common_offset = common_direction * ((scene.start_height() - upper.z) / common_direction.z);
 
+  enum class Fate { Escaped, Missed, FellThrough, Truncated };
   std::array<double, kMaxWavelengths> weights;
+  // A path's energy, once it has ended: into the tallies, and the escaping rays to the sink.
+  const auto finish_path = [&](std::uint64_t ray, Fate fate, int bounces, const RayFrame& frame,
+                               const glm::dvec3& direction) {
+    switch (fate) {
+      case Fate::Escaped: {
+        for (std::size_t w = 0; w < wavelengths; ++w) tally.escaped[w] += weights[w];
+        if (settings.tally_bounce_energy) {
+          if (tally.bounce_energy.size() <= static_cast<std::size_t>(bounces)) {
+            tally.bounce_energy.resize(bounces + 1, std::vector<double>(wavelengths, 0.0));
+          }
+          for (std::size_t w = 0; w < wavelengths; ++w) tally.bounce_energy[bounces][w] += weights[w];
+        }
+        if (sink) {
+          const glm::dvec3 sample_direction = glm::normalize(frame.sample_from_scene * direction);
+          sink->record({ray, sample_direction, bounces, std::span<const double>(weights.data(), wavelengths)});
+        }
+        break;
+      }
+      case Fate::Missed:
+        for (std::size_t w = 0; w < wavelengths; ++w) tally.missed[w] += weights[w];
+        break;
+      case Fate::FellThrough:
+        for (std::size_t w = 0; w < wavelengths; ++w) tally.leaked[w] += weights[w];
+        break;
+      case Fate::Truncated:
+        ++tally.truncated_rays;
+        for (std::size_t w = 0; w < wavelengths; ++w) tally.truncated[w] += weights[w];
+        break;
+    }
+  };
+  // Fresnel weights are applied once the chunk's paths have been followed, to all their bounces
+  // together: a weight never steers a path, and evaluations that do not depend on each other
+  // overlap in the core, where one between two queries (two square roots and two divisions in a
+  // chain) holds it up. Each path's arithmetic and the order of the sums are unchanged.
+  const bool deferred_fresnel = Facets::kFresnel && !diffuse;
+  struct PathEnd {
+    Fate fate = Fate::Missed;
+    int bounces = 0;  // the path's cosines are the next `bounces` in the chunk's list
+    glm::dvec3 direction{0.0};
+  };
+  std::array<PathEnd, kChunk> ends;
+  std::vector<double> cosines, reflectances;  // of the chunk's bounces, in path order
   for (std::uint64_t chunk = first_ray; chunk < end_ray; chunk += kChunk) {
+    cosines.clear();
     const std::size_t chunk_rays = static_cast<std::size_t>(std::min<std::uint64_t>(kChunk, end_ray - chunk));
     for (std::size_t i = 0; i < chunk_rays; ++i) {
       const std::uint64_t ray = chunk + i;
@@ -340,7 +376,11 @@ void trace_block(const RunContext& run, const Facets& facets, std::uint64_t firs
       const std::uint64_t ray = chunk + i;
       PathStart& start = starts[i];
       if (start.below_horizon) {
-        for (std::size_t w = 0; w < wavelengths; ++w) tally.missed[w] += 1.0;
+        ends[i] = {Fate::Missed, 0, glm::dvec3(0.0)};
+        if (!deferred_fresnel) {
+          std::fill_n(weights.begin(), wavelengths, 1.0);
+          finish_path(ray, Fate::Missed, 0, target.frame, glm::dvec3(0.0));
+        }
         continue;
       }
       RayRandomStream& random = start.random;
@@ -354,7 +394,7 @@ void trace_block(const RunContext& run, const Facets& facets, std::uint64_t firs
       std::uint64_t wraps = 0;
       bool leaked = false;
 
-      enum class Fate { Escaped, Missed, FellThrough, Truncated } fate;
+      Fate fate;
       while (true) {
         if (direction.z >= 0.0 && point.z >= upper.z) {  // above every facet, going up: gone
           fate = Fate::Escaped;
@@ -457,14 +497,12 @@ void trace_block(const RunContext& run, const Facets& facets, std::uint64_t firs
             const glm::dvec3 sample_normal = glm::normalize(frame.sample_normal_from_scene * normal);
             direction = glm::normalize(frame.scene_from_sample * cosine_weighted_direction(sample_normal, v0, v1));
           } else if (frame.orthonormal) {
-            const double cos_theta = -glm::dot(direction, normal);
-            if constexpr (Facets::kFresnel) facets.reflect(cos_theta, weights.data(), tally.absorbed.data());
+            if constexpr (Facets::kFresnel) cosines.push_back(-glm::dot(direction, normal));
             direction = reflect_about(-direction, normal);  // unit to rounding: |r| = |d| for a unit normal
           } else {  // reflect in the sample frame: the scene frame is scaled (V-cavity)
             const glm::dvec3 sample_direction = glm::normalize(frame.sample_from_scene * direction);
             const glm::dvec3 sample_normal = glm::normalize(frame.sample_normal_from_scene * normal);
-            const double cos_theta = -glm::dot(sample_direction, sample_normal);
-            if constexpr (Facets::kFresnel) facets.reflect(cos_theta, weights.data(), tally.absorbed.data());
+            if constexpr (Facets::kFresnel) cosines.push_back(-glm::dot(sample_direction, sample_normal));
             direction = glm::normalize(frame.scene_from_sample * reflect_about(-sample_direction, sample_normal));
           }
           previous_triangle = triangle;
@@ -504,31 +542,28 @@ void trace_block(const RunContext& run, const Facets& facets, std::uint64_t firs
 
       if (leaked || fate == Fate::FellThrough) ++tally.leaked_rays;
       tally.max_bounces_seen = std::max<std::uint64_t>(tally.max_bounces_seen, bounces);
-      switch (fate) {
-        case Fate::Escaped: {
-          for (std::size_t w = 0; w < wavelengths; ++w) tally.escaped[w] += weights[w];
-          if (settings.tally_bounce_energy) {
-            if (tally.bounce_energy.size() <= static_cast<std::size_t>(bounces)) {
-              tally.bounce_energy.resize(bounces + 1, std::vector<double>(wavelengths, 0.0));
-            }
-            for (std::size_t w = 0; w < wavelengths; ++w) tally.bounce_energy[bounces][w] += weights[w];
+      if (deferred_fresnel) {
+        ends[i] = {fate, bounces, direction};
+      } else {
+        finish_path(ray, fate, bounces, frame, direction);
+      }
+    }
+
+    if (deferred_fresnel) {
+      reflectances.resize(cosines.size() * wavelengths);
+      for (std::size_t k = 0; k < cosines.size(); ++k) facets.reflectances(cosines[k], &reflectances[k * wavelengths]);
+      const double* reflectance = reflectances.data();
+      for (std::size_t i = 0; i < chunk_rays; ++i) {
+        const PathEnd& end = ends[i];
+        std::fill_n(weights.begin(), wavelengths, 1.0);
+        for (int bounce = 0; bounce < end.bounces; ++bounce, reflectance += wavelengths) {
+          for (std::size_t w = 0; w < wavelengths; ++w) {
+            tally.absorbed[w] += weights[w] * (1.0 - reflectance[w]);
+            weights[w] *= reflectance[w];
           }
-          if (sink) {
-            const glm::dvec3 sample_direction = glm::normalize(frame.sample_from_scene * direction);
-            sink->record({ray, sample_direction, bounces, std::span<const double>(weights.data(), wavelengths)});
-          }
-          break;
         }
-        case Fate::Missed:
-          for (std::size_t w = 0; w < wavelengths; ++w) tally.missed[w] += weights[w];
-          break;
-        case Fate::FellThrough:
-          for (std::size_t w = 0; w < wavelengths; ++w) tally.leaked[w] += weights[w];
-          break;
-        case Fate::Truncated:
-          ++tally.truncated_rays;
-          for (std::size_t w = 0; w < wavelengths; ++w) tally.truncated[w] += weights[w];
-          break;
+        const RayFrame& frame = target.frame_per_ray ? starts[i].cavity_frame : target.frame;
+        finish_path(chunk + i, end.fate, end.bounces, frame, end.direction);
       }
     }
   }
