@@ -84,7 +84,6 @@ struct UnitReflectance {
   static constexpr bool kFresnel = false;
   std::size_t count = 1;
   std::size_t wavelengths() const { return count; }
-  void reflectances(double /*cos_theta*/, double* reflectance) const { std::fill_n(reflectance, count, 1.0); }
 };
 
 // Unpolarized (Rs + Rp)/2 at every bounce: this ignores the polarization that one bounce gives the
@@ -549,21 +548,23 @@ void trace_block(const RunContext& run, const Facets& facets, std::uint64_t firs
       }
     }
 
-    if (deferred_fresnel) {
-      reflectances.resize(cosines.size() * wavelengths);
-      for (std::size_t k = 0; k < cosines.size(); ++k) facets.reflectances(cosines[k], &reflectances[k * wavelengths]);
-      const double* reflectance = reflectances.data();
-      for (std::size_t i = 0; i < chunk_rays; ++i) {
-        const PathEnd& end = ends[i];
-        std::fill_n(weights.begin(), wavelengths, 1.0);
-        for (int bounce = 0; bounce < end.bounces; ++bounce, reflectance += wavelengths) {
-          for (std::size_t w = 0; w < wavelengths; ++w) {
-            tally.absorbed[w] += weights[w] * (1.0 - reflectance[w]);
-            weights[w] *= reflectance[w];
+    if constexpr (Facets::kFresnel) {
+      if (deferred_fresnel) {
+        reflectances.resize(cosines.size() * wavelengths);
+        for (std::size_t k = 0; k < cosines.size(); ++k) facets.reflectances(cosines[k], &reflectances[k * wavelengths]);
+        const double* reflectance = reflectances.data();
+        for (std::size_t i = 0; i < chunk_rays; ++i) {
+          const PathEnd& end = ends[i];
+          std::fill_n(weights.begin(), wavelengths, 1.0);
+          for (int bounce = 0; bounce < end.bounces; ++bounce, reflectance += wavelengths) {
+            for (std::size_t w = 0; w < wavelengths; ++w) {
+              tally.absorbed[w] += weights[w] * (1.0 - reflectance[w]);
+              weights[w] *= reflectance[w];
+            }
           }
+          const RayFrame& frame = target.frame_per_ray ? starts[i].cavity_frame : target.frame;
+          finish_path(chunk + i, end.fate, end.bounces, frame, end.direction);
         }
-        const RayFrame& frame = target.frame_per_ray ? starts[i].cavity_frame : target.frame;
-        finish_path(chunk + i, end.fate, end.bounces, frame, end.direction);
       }
     }
   }
