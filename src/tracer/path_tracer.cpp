@@ -375,8 +375,9 @@ void trace_block(const RunContext& run, const Facets& facets, std::uint64_t firs
       const std::uint64_t ray = chunk + i;
       PathStart& start = starts[i];
       if (start.below_horizon) {
-        ends[i] = {Fate::Missed, 0, glm::dvec3(0.0)};
-        if (!deferred_fresnel) {
+        if (deferred_fresnel) {
+          ends[i] = {Fate::Missed, 0, glm::dvec3(0.0)};
+        } else {
           std::fill_n(weights.begin(), wavelengths, 1.0);
           finish_path(ray, Fate::Missed, 0, target.frame, glm::dvec3(0.0));
         }
