@@ -1,7 +1,7 @@
 #include "tracer/path_tracer.h"
 
 #include "core/conventions.h"
-#include "optics/fresnel.h"
+#include "tracer/conductor_reflectance.h"
 
 #include <oneapi/tbb/blocked_range.h>
 #include <oneapi/tbb/info.h>
@@ -86,64 +86,24 @@ struct UnitReflectance {
   std::size_t wavelengths() const { return count; }
 };
 
-// Unpolarized (Rs + Rp)/2 at every bounce: this ignores the polarization that one bounce gives the
-// light arriving at the next (an approximation for multiple bounces; issue 3 §2).
-//
-// Per bounce, in real arithmetic with the index's constants computed once: the exact conductor
-// reflectance of Born & Wolf (§14.2; pbrt-v3's FrConductor), with cosθt = a + ib implicit in
-//   a² − b² = n² − k² − sin²θ,  a² + b² = √((n² − k² − sin²θ)² + 4n²k²),
-// each numerator written as a sum of squares ((a − cosθ)² + b² for Rs) and a² or b² from the
-// product a²b² = n²k² where the difference would cancel, so nothing cancels. Two square roots and
-// two divisions, ~5x cheaper than the complex form; it agrees with optics::fresnel_conductor to
-// ~4e-15 absolute (checked over n, k ∈ [0.02, 20], every angle). A lossless index below 1 (total
-// internal reflection, whose critical angle the compensated complex form resolves better) goes
-// to optics::fresnel_conductor.
-struct ConductorFresnel {
-  std::complex<double> eta;
-  double n2_minus_k2 = 0.0, four_n2_k2 = 0.0;
-  bool exact_form = false;
-
-  explicit ConductorFresnel(std::complex<double> index) : eta(index) {
-    const double n = index.real(), k = index.imag();
-    n2_minus_k2 = n * n - k * k;
-    four_n2_k2 = 4.0 * n * n * k * k;
-    exact_form = k < 1e-2 && n < 1.01;
-  }
-  double reflectance(double cos_theta) const {
-    if (exact_form) return optics::fresnel_conductor(cos_theta, eta).R;
-    const double cos2 = cos_theta * cos_theta, sin2 = 1.0 - cos2;
-    const double t0 = n2_minus_k2 - sin2;                    // a² − b²
-    const double a2_plus_b2 = std::sqrt(t0 * t0 + four_n2_k2);
-    double a2, b2;
-    if (t0 >= 0.0) {
-      a2 = 0.5 * (a2_plus_b2 + t0);
-      b2 = a2_plus_b2 + t0 > 0.0 ? 0.5 * four_n2_k2 / (a2_plus_b2 + t0) : 0.0;
-    } else {
-      a2 = 0.5 * four_n2_k2 / (a2_plus_b2 - t0);
-      b2 = 0.5 * (a2_plus_b2 - t0);
-    }
-    const double a = std::sqrt(a2), c = cos_theta, ca = c * a;
-    // Rs = s_num / s_den and Rp = Rs · p_num / p_den; ½ (Rs + Rp) with one division, since the
-    // divisions (and square roots) of this chain are the latency of a bounce.
-    const double s_num = (a - c) * (a - c) + b2, s_den = (a + c) * (a + c) + b2;
-    const double p_num = (ca - sin2) * (ca - sin2) + cos2 * b2, p_den = (ca + sin2) * (ca + sin2) + cos2 * b2;
-    return 0.5 * s_num * (p_den + p_num) / (s_den * p_den);
-  }
-};
-
+// Per-bounce Fresnel (tracer/conductor_reflectance.h), evaluated for a chunk's bounces together:
+// reflectance[w · count + k] for wavelength w and the chunk's k-th bounce.
 struct FresnelOneWavelength {
   static constexpr bool kFresnel = true;
-  ConductorFresnel fresnel;
-  std::size_t wavelengths() const { return 1; }
-  void reflectances(double cos_theta, double* reflectance) const { reflectance[0] = fresnel.reflectance(cos_theta); }
+  ConductorReflectance fresnel;
+  static constexpr std::size_t wavelengths() { return 1; }
+  void reflectances(const std::vector<double>& cosines, double* reflectance) const {
+    fresnel.batch(cosines.data(), cosines.size(), reflectance);
+  }
 };
 
 struct FresnelSpectral {
   static constexpr bool kFresnel = true;
-  std::vector<ConductorFresnel> fresnel;
+  std::vector<ConductorReflectance> fresnel;
   std::size_t wavelengths() const { return fresnel.size(); }
-  void reflectances(double cos_theta, double* reflectance) const {
-    for (std::size_t w = 0; w < fresnel.size(); ++w) reflectance[w] = fresnel[w].reflectance(cos_theta);
+  void reflectances(const std::vector<double>& cosines, double* reflectance) const {
+    for (std::size_t w = 0; w < fresnel.size(); ++w)
+      fresnel[w].batch(cosines.data(), cosines.size(), reflectance + w * cosines.size());
   }
 };
 
@@ -316,6 +276,7 @@ void trace_block(const RunContext& run, const Facets& facets, std::uint64_t firs
   };
   std::array<PathEnd, kChunk> ends;
   std::vector<double> cosines, reflectances;  // of the chunk's bounces, in path order
+  std::vector<double> path_weights;           // of the chunk's paths once they have ended
   for (std::uint64_t chunk = first_ray; chunk < end_ray; chunk += kChunk) {
     cosines.clear();
     const std::size_t chunk_rays = static_cast<std::size_t>(std::min<std::uint64_t>(kChunk, end_ray - chunk));
@@ -551,18 +512,28 @@ void trace_block(const RunContext& run, const Facets& facets, std::uint64_t firs
 
     if constexpr (Facets::kFresnel) {
       if (deferred_fresnel) {
-        reflectances.resize(cosines.size() * wavelengths);
-        for (std::size_t k = 0; k < cosines.size(); ++k) facets.reflectances(cosines[k], &reflectances[k * wavelengths]);
-        const double* reflectance = reflectances.data();
+        const std::size_t count = cosines.size();
+        reflectances.resize(count * wavelengths);
+        facets.reflectances(cosines, reflectances.data());
+        // Wavelength by wavelength, so that the absorbed sum and the path's weight stay in
+        // registers; each wavelength's sum still runs path by path, bounce by bounce.
+        path_weights.resize(chunk_rays * wavelengths);
+        for (std::size_t w = 0; w < wavelengths; ++w) {
+          const double* reflectance = &reflectances[w * count];
+          double absorbed = tally.absorbed[w];
+          for (std::size_t i = 0; i < chunk_rays; ++i) {
+            double weight = 1.0;
+            for (int bounce = 0; bounce < ends[i].bounces; ++bounce, ++reflectance) {
+              absorbed += weight * (1.0 - *reflectance);
+              weight *= *reflectance;
+            }
+            path_weights[i * wavelengths + w] = weight;
+          }
+          tally.absorbed[w] = absorbed;
+        }
         for (std::size_t i = 0; i < chunk_rays; ++i) {
           const PathEnd& end = ends[i];
-          std::fill_n(weights.begin(), wavelengths, 1.0);
-          for (int bounce = 0; bounce < end.bounces; ++bounce, reflectance += wavelengths) {
-            for (std::size_t w = 0; w < wavelengths; ++w) {
-              tally.absorbed[w] += weights[w] * (1.0 - reflectance[w]);
-              weights[w] *= reflectance[w];
-            }
-          }
+          std::copy_n(&path_weights[i * wavelengths], wavelengths, weights.begin());
           const RayFrame& frame = target.frame_per_ray ? starts[i].cavity_frame : target.frame;
           finish_path(chunk + i, end.fate, end.bounces, frame, end.direction);
         }
@@ -682,7 +653,7 @@ TraceResult trace(const TraceTarget& target, const TraceSettings& settings) {
   if (settings.eta.empty() || target.response == SurfaceResponse::Lambertian) {
     return run_blocks(target, settings, UnitReflectance{std::max<std::size_t>(settings.eta.size(), 1)});
   }
-  if (settings.eta.size() == 1) return run_blocks(target, settings, FresnelOneWavelength{ConductorFresnel(settings.eta[0])});
+  if (settings.eta.size() == 1) return run_blocks(target, settings, FresnelOneWavelength{ConductorReflectance(settings.eta[0])});
   FresnelSpectral spectral;
   for (const auto& eta : settings.eta) spectral.fresnel.emplace_back(eta);
   return run_blocks(target, settings, spectral);
