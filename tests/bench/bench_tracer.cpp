@@ -30,6 +30,7 @@
 #include <cstdio>
 #include <ctime>
 #include <cstdlib>
+#include <functional>
 #include <limits>
 #include <string>
 #include <thread>
@@ -343,21 +344,26 @@ Throughput run_full(const TracedSample& sample, const TraceSettings& settings) {
   return throughput;
 }
 
-// Best of `repeats` runs: the highest wall-clock throughput, and separately the least CPU time
-// (each is the run least disturbed by the other jobs on the machine); leaks summed over all runs.
-template <class F>
-Throughput best_of(int repeats, F&& run) {
-  Throughput best;
-  best.cpu_seconds = best.thread_cpu_seconds = std::numeric_limits<double>::infinity();
-  for (int i = 0; i < repeats; ++i) {
-    const Throughput t = run();
-    best.paths_per_second = std::max(best.paths_per_second, t.paths_per_second);
-    best.cpu_seconds = std::min(best.cpu_seconds, t.cpu_seconds);
-    best.thread_cpu_seconds = std::min(best.thread_cpu_seconds, t.thread_cpu_seconds);
-    best.rays_per_path = t.rays_per_path;
-    best.escaped = t.escaped;
-    best.leaked_rays += t.leaked_rays;
-  }
+// Folds one run into the best so far: the highest wall-clock throughput, and separately the least
+// CPU time (each is the run least disturbed by the other jobs on the machine); leaks summed.
+void keep_best(Throughput& best, const Throughput& t) {
+  best.paths_per_second = std::max(best.paths_per_second, t.paths_per_second);
+  best.cpu_seconds = std::min(best.cpu_seconds, t.cpu_seconds);
+  best.thread_cpu_seconds = std::min(best.thread_cpu_seconds, t.thread_cpu_seconds);
+  best.rays_per_path = t.rays_per_path;
+  best.escaped = t.escaped;
+  best.leaked_rays += t.leaked_rays;
+}
+
+// Best of `repeats` rounds of every variant, the variants taking turns within each round: the
+// machine's speed drifts (a VM's neighbours come and go), and back-to-back repeats of one variant
+// would hand a slow spell to that variant alone and skew the ratios.
+std::vector<Throughput> best_of_rounds(int repeats, const std::vector<std::function<Throughput()>>& variants) {
+  Throughput none;
+  none.cpu_seconds = none.thread_cpu_seconds = std::numeric_limits<double>::infinity();
+  std::vector<Throughput> best(variants.size(), none);
+  for (int round = 0; round < repeats; ++round)
+    for (std::size_t v = 0; v < variants.size(); ++v) keep_best(best[v], variants[v]());
   return best;
 }
 
@@ -412,7 +418,7 @@ int main(int argc, char** argv) {
       {"gaussian: heightfield 256x256 (131k triangles)", "gaussian:slope=0.5,size=256"},
   };
   EmbreeDevice device(device_config);
-  std::printf("bench_tracer: theta_i = %.0f deg, %llu paths per run, best of %d\n", theta_i_deg,
+  std::printf("bench_tracer: theta_i = %.0f deg, %llu paths per run, best of %d rounds (the variants take turns in each)\n", theta_i_deg,
               (unsigned long long)paths, repeats);
   std::printf("  Embree %s, device config '%s', CPU %s, %u hardware threads\n", embree_version().c_str(),
               device_config.c_str(), cpu_model().c_str(), std::thread::hardware_concurrency());
@@ -440,15 +446,15 @@ int main(int argc, char** argv) {
       settings.rays = paths;
       settings.threads = threads;
       settings.eta = {gold};
-      const Throughput full = best_of(repeats, [&] { return run_full(sample, settings); });
       TraceSettings mirror = settings;
       mirror.eta.clear();
-      const Throughput full_mirror = best_of(repeats, [&] { return run_full(sample, mirror); });
-      const Throughput bare_single = best_of(repeats, [&] { return run_bare(bare, sample.target(), wi, paths, threads); });
-      const Throughput bare_stream = best_of(
-          repeats, [&] { return run_bare_stream(bare, sample.target(), wi, paths, threads, stream_batch, true); });
-      const Throughput bare_hybrid = best_of(
-          repeats, [&] { return run_bare_stream(bare, sample.target(), wi, paths, threads, stream_batch, false); });
+      const std::vector<Throughput> best = best_of_rounds(
+          repeats, {[&] { return run_full(sample, settings); }, [&] { return run_full(sample, mirror); },
+                    [&] { return run_bare(bare, sample.target(), wi, paths, threads); },
+                    [&] { return run_bare_stream(bare, sample.target(), wi, paths, threads, stream_batch, true); },
+                    [&] { return run_bare_stream(bare, sample.target(), wi, paths, threads, stream_batch, false); }});
+      const Throughput &full = best[0], &full_mirror = best[1], &bare_single = best[2], &bare_stream = best[3],
+                       &bare_hybrid = best[4];
       const double best_bare = std::max({bare_single.paths_per_second, bare_stream.paths_per_second,
                                          bare_hybrid.paths_per_second});
       // CPU throughput: the calling thread's CPU time with 1 thread, the process's with 2.
