@@ -230,6 +230,7 @@ Microsurface make_microsurface(const std::string& spec) {
     for (const std::string& name : microsurface_kinds()) expected += (expected.empty() ? "" : ", ") + name;
     throw std::invalid_argument("sample '" + spec + "': unknown kind '" + kind + "' (expected one of " + expected + ")");
   }
+  surface.heightfield = kind != "mesh";
   return surface;
 }
 

@@ -53,6 +53,10 @@ struct Microsurface {
 
   TriMesh mesh;              // in the tile frame (before `azimuth_rotation_rad`); VCavity: the canonical groove
   bool periodic = false;     // mesh is one tile repeated over x and y
+  // Every face faces up and no two overlap seen from above: true by construction for the generated
+  // kinds. Not promised for an imported mesh, whose heightfield validation is an area check that
+  // a small fold can pass.
+  bool heightfield = false;
   glm::dvec2 tile_min{0.0};  // tile covers [tile_min, tile_min + tile_size] in x, y
   glm::dvec2 tile_size{0.0};
   double z_min = 0.0, z_max = 0.0;  // height range of the mesh

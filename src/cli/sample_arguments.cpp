@@ -63,6 +63,7 @@ nlohmann::json trace_usage_json(const tracer::TraceUsage& used) {
           {"embree_build_quality", "high"},
           {"triangles", used.triangles},
           {"border_copies", used.border_copies},
+          {"clear_starts", used.clear_starts},
           {"threads", used.threads},
           {"blocks", used.blocks},
           {"block_size", used.block_size}};

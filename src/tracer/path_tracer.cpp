@@ -352,6 +352,7 @@ void trace_block(const RunContext& run, const Facets& facets, std::uint64_t firs
       int bounces = 0;
       std::uint32_t previous_triangle = UINT32_MAX;
       bool near_border = false;  // the bounce point, on previous_triangle (SurfaceScene::near_border)
+      double clear_radius = 0.0;  // and SurfaceScene::clear_radius there
       std::uint64_t wraps = 0;
       bool leaked = false;
 
@@ -394,8 +395,13 @@ void trace_block(const RunContext& run, const Facets& facets, std::uint64_t firs
           if (first_query_done) {
             query = first_queries[i];  // traced by the chunk's stream
           } else {
-            query = lifted ? make_query(point + scene.lift() * scene.normal(previous_triangle), direction, 0.0, t_exit)
-                           : make_query(point, direction, back_up, t_exit);
+            if (lifted) {
+              query = make_query(point + scene.lift() * scene.normal(previous_triangle), direction, 0.0, t_exit);
+              const double clear_start = scene.clear_start(clear_radius, direction);
+              query.ray.tnear = std::min(query.ray.tfar, static_cast<float>(clear_start));
+            } else {
+              query = make_query(point, direction, back_up, t_exit);
+            }
             filter_context.embree.filter = nullptr;
             rtcIntersect1(scene.get(), &filter_context.embree, &query);
           }
@@ -447,6 +453,7 @@ void trace_block(const RunContext& run, const Facets& facets, std::uint64_t firs
           triangle = scene.tile_triangle(triangle);
           point = scene.point_on_triangle(triangle, hit_u, hit_v);
           near_border = scene.near_border(triangle, hit_u, hit_v);
+          clear_radius = scene.clear_radius(triangle, hit_u, hit_v);
           const glm::dvec3& normal = scene.normal(triangle);  // front side = the side the ray came from
           if (diffuse) {
             const double albedo = target.lambertian_albedo;
@@ -630,6 +637,7 @@ TraceResult run_blocks(const TraceTarget& target, const TraceSettings& settings,
   used.block_size = settings.block_size;
   used.triangles = target.scene->triangle_count();
   used.border_copies = target.scene->border_copy_count();
+  used.clear_starts = target.scene->heightfield();
   return result;
 }
 

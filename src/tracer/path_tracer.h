@@ -157,6 +157,7 @@ struct TraceUsage {
   std::size_t blocks = 0, block_size = 0;
   std::size_t triangles = 0;
   std::size_t border_copies = 0;  // triangles copied across a periodic border (SurfaceScene::border_copy_count)
+  bool clear_starts = false;      // bounce queries start clear of the bounce point (SurfaceScene::clear_start)
 };
 
 struct TraceResult {

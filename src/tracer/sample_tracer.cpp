@@ -13,6 +13,7 @@ TileBounds tile_bounds_of(const geometry::Microsurface& surface) {
   bounds.tile_size = surface.tile_size;
   bounds.z_min = surface.z_min;
   bounds.z_max = surface.z_max;
+  bounds.heightfield = surface.heightfield;
   return bounds;
 }
 

@@ -130,7 +130,7 @@ SurfaceScene::SurfaceScene(const EmbreeDevice& device, const geometry::TriMesh& 
   }
   std::vector<std::vector<std::uint32_t>> border_neighbours;
   if (periodic_) border_neighbours = add_border_copies(at_vertex);
-  prepare_tracing_records(at_vertex, border_neighbours);
+  prepare_tracing_records(at_vertex, border_neighbours, bounds.heightfield);
 
   scene_ = rtcNewScene(device.get());
   // Robust: watertight, no ray slips through edges. The filter is passed per query in the
@@ -263,7 +263,8 @@ std::vector<std::vector<std::uint32_t>> SurfaceScene::add_border_copies(const st
 }
 
 void SurfaceScene::prepare_tracing_records(const std::vector<std::vector<std::uint32_t>>& at_vertex,
-                                           const std::vector<std::vector<std::uint32_t>>& border_neighbours) {
+                                           const std::vector<std::vector<std::uint32_t>>& border_neighbours,
+                                           bool heightfield) {
   const std::size_t count = triangles_.size();  // the tile's, then the border copies
   records_.resize(count);
   std::vector<double> min_heights(count);
@@ -279,6 +280,13 @@ void SurfaceScene::prepare_tracing_records(const std::vector<std::vector<std::ui
       min_height = std::min(min_height, edge > 0.0 ? twice_area / edge : 0.0);
     }
     min_heights[triangle] = min_height;
+  }
+  if (heightfield) {  // a point at barycentric b from its border is ≥ b · least height from it, in its plane
+    clear_radius_per_barycentric_.resize(tile_triangles_);
+    for (std::uint32_t triangle = 0; triangle < tile_triangles_; ++triangle) {
+      const double radius = min_heights[triangle] * std::max(0.0, normals_[triangle].z);
+      clear_radius_per_barycentric_[triangle] = std::nextafter(static_cast<float>(radius), 0.0f);
+    }
   }
 
   // Float rounding of a point of the scene (all three coordinates at the largest magnitude).

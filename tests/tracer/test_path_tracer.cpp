@@ -8,6 +8,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <complex>
 #include <functional>
 #include <numeric>
 
@@ -37,9 +38,12 @@ geometry::TriMesh vgroove_tile(double facet_angle_deg) {
   return profile_tile({0.0, 0.5, 1.0}, {0.0, -0.5 * std::tan(radians_from_degrees(facet_angle_deg)), 0.0});
 }
 
-TileBounds unit_tile(const geometry::TriMesh& mesh) {
+// The test tiles are generated heightfields: traced, by default, as generated samples are (with
+// clear starts, SurfaceScene::clear_start); heightfield = false traces them as an imported mesh.
+TileBounds unit_tile(const geometry::TriMesh& mesh, bool heightfield = true) {
   TileBounds bounds;
   bounds.periodic = true;
+  bounds.heightfield = heightfield;
   bounds.tile_min = {0.0, 0.0};
   bounds.tile_size = {1.0, 1.0};
   bounds.z_min = INFINITY, bounds.z_max = -INFINITY;
@@ -54,7 +58,10 @@ struct Fixture {
   EmbreeDevice device;
   SurfaceScene scene;
   TraceTarget target;
-  explicit Fixture(const geometry::TriMesh& mesh) : scene(device, mesh, unit_tile(mesh)) { target.scene = &scene; }
+  explicit Fixture(const geometry::TriMesh& mesh, bool heightfield = true)
+      : scene(device, mesh, unit_tile(mesh, heightfield)) {
+    target.scene = &scene;
+  }
 };
 
 TraceSettings settings_at(double theta_deg, double phi_deg, std::uint64_t rays) {
@@ -180,23 +187,26 @@ void expect_no_leaks(const Fixture& f, const std::string& name, std::initializer
 // Rays aimed exactly at ridge lines (the tile border, z = 0), valley lines and vertices (corners
 // of the tile), and at ±1e-9 around them, must neither slip through the mesh nor lose energy.
 TEST(Watertight, RaysAimedAtRidgesValleysAndVerticesNeverLeak) {
-  for (const double facet_angle : {45.0, 60.0, 85.0}) {
-    Fixture f(vgroove_tile(facet_angle));
-    const double depth = 0.5 * std::tan(radians_from_degrees(facet_angle));
-    expect_no_leaks(f, "facet " + std::to_string(facet_angle), {0.0, 90.0, 200.0}, 6000,
-                    [&](std::uint64_t ray, RayRandomStream& random, const glm::dvec3& down) {
-                      const double offsets[] = {0.0, 1e-9, -1e-9, 1e-12};
-                      const double offset = offsets[ray % 4];
-                      const double y = (ray / 4) % 3 == 0 ? 0.0 : random.uniform();  // every third: a vertex
-                      double x;
-                      if ((ray / 12) % 2 == 0) {
-                        x = offset;  // ridge line: the rim at the tile border, on the top plane
-                      } else {       // valley line x = ½, z = −depth, seen on the top plane along the ray
-                        x = 0.5 + offset + down.x * depth / down.z;
-                      }
-                      const double y_top = y + down.y * ((ray / 12) % 2 == 0 ? 0.0 : depth / down.z);
-                      return glm::dvec2(x - std::floor(x), y_top - std::floor(y_top));
-                    });
+  for (const bool heightfield : {true, false}) {
+    for (const double facet_angle : {45.0, 60.0, 85.0}) {
+      Fixture f(vgroove_tile(facet_angle), heightfield);
+      const double depth = 0.5 * std::tan(radians_from_degrees(facet_angle));
+      const std::string name = "facet " + std::to_string(facet_angle) + (heightfield ? "" : ", no clear starts");
+      expect_no_leaks(f, name, {0.0, 90.0, 200.0}, 6000,
+                      [&](std::uint64_t ray, RayRandomStream& random, const glm::dvec3& down) {
+                        const double offsets[] = {0.0, 1e-9, -1e-9, 1e-12};
+                        const double offset = offsets[ray % 4];
+                        const double y = (ray / 4) % 3 == 0 ? 0.0 : random.uniform();  // every third: a vertex
+                        double x;
+                        if ((ray / 12) % 2 == 0) {
+                          x = offset;  // ridge line: the rim at the tile border, on the top plane
+                        } else {       // valley line x = ½, z = −depth, seen on the top plane along the ray
+                          x = 0.5 + offset + down.x * depth / down.z;
+                        }
+                        const double y_top = y + down.y * ((ray / 12) % 2 == 0 ? 0.0 : depth / down.z);
+                        return glm::dvec2(x - std::floor(x), y_top - std::floor(y_top));
+                      });
+    }
   }
 }
 
@@ -206,30 +216,34 @@ TEST(Watertight, RaysAimedAtRidgesValleysAndVerticesNeverLeak) {
 // a border valley (their reflection crosses the border into the facet beyond) neither leak nor
 // lose energy.
 TEST(Watertight, ValleysOnThePeriodicTileBorderNeverLeak) {
-  for (const double facet_angle : {45.0, 60.0, 80.0}) {
-    Fixture f(geometry::make_pyramid_tile(radians_from_degrees(facet_angle), false));
-    // Each face's base edge is a border valley: the opposite face's copy lies across it.
-    EXPECT_EQ(f.scene.border_copy_count(), 4u);
-    EXPECT_EQ(f.scene.triangle_count(), 4u);
-    const double apex_height = 0.5 * std::tan(radians_from_degrees(facet_angle));  // above the valleys
-    expect_no_leaks(f, "pyramids " + std::to_string(facet_angle), {0.0, 45.0, 200.0}, 8000,
-                    [&](std::uint64_t ray, RayRandomStream& random, const glm::dvec3& down) {
-                      const double offsets[] = {0.0, 1e-9, -1e-9, 1e-12};
-                      const double along = random.uniform();
-                      glm::dvec3 hit;  // on a valley line (the base z = 0), or on a facet just beside it
-                      switch (ray % 4) {
-                        case 0: hit = {offsets[(ray / 4) % 4], along, 0.0}; break;  // the valley x = 0
-                        case 1: hit = {along, offsets[(ray / 4) % 4], 0.0}; break;  // the valley y = 0
-                        case 2: hit = {offsets[(ray / 4) % 4], offsets[(ray / 16) % 4], 0.0}; break;  // the corner
-                        default: {  // on the facet rising from x = 0 (|y − ½| < ½ − s), s < 1e-6 from the valley
-                          const double s = 1e-6 * random.uniform();
-                          hit = {s, 0.25 + 0.5 * along, s * 2.0 * apex_height};
+  for (const bool heightfield : {true, false}) {
+    for (const double facet_angle : {45.0, 60.0, 80.0}) {
+      Fixture f(geometry::make_pyramid_tile(radians_from_degrees(facet_angle), false), heightfield);
+      // Each face's base edge is a border valley: the opposite face's copy lies across it.
+      EXPECT_EQ(f.scene.border_copy_count(), 4u);
+      EXPECT_EQ(f.scene.triangle_count(), 4u);
+      const double apex_height = 0.5 * std::tan(radians_from_degrees(facet_angle));  // above the valleys
+      const std::string name = "pyramids " + std::to_string(facet_angle) + (heightfield ? "" : ", no clear starts");
+      expect_no_leaks(f, name, {0.0, 45.0, 200.0}, 8000,
+                      [&](std::uint64_t ray, RayRandomStream& random, const glm::dvec3& down) {
+                        const double offsets[] = {0.0, 1e-9, -1e-9, 1e-12};
+                        const double along = random.uniform();
+                        glm::dvec3 hit;  // on a valley line (the base z = 0), or on a facet just beside it
+                        switch (ray % 4) {
+                          case 0: hit = {offsets[(ray / 4) % 4], along, 0.0}; break;  // the valley x = 0
+                          case 1: hit = {along, offsets[(ray / 4) % 4], 0.0}; break;  // the valley y = 0
+                          case 2: hit = {offsets[(ray / 4) % 4], offsets[(ray / 16) % 4], 0.0}; break;  // the corner
+                          default: {  // on the facet rising from x = 0 (|y − ½| < ½ − s), s < 1e-6 from
+                                      // the valley
+                            const double s = 1e-6 * random.uniform();
+                            hit = {s, 0.25 + 0.5 * along, s * 2.0 * apex_height};
+                          }
                         }
-                      }
-                      // Where the ray crosses the top plane (the apex height) on its way to `hit`.
-                      const glm::dvec3 top = hit + down * ((apex_height - hit.z) / down.z);
-                      return glm::dvec2(top.x - std::floor(top.x), top.y - std::floor(top.y));
-                    });
+                        // Where the ray crosses the top plane (the apex height) on its way to `hit`.
+                        const glm::dvec3 top = hit + down * ((apex_height - hit.z) / down.z);
+                        return glm::dvec2(top.x - std::floor(top.x), top.y - std::floor(top.y));
+                      });
+    }
   }
 }
 
@@ -243,6 +257,68 @@ TEST(Watertight, BorderCopiesOnlyWhereAValleyLiesOnTheBorder) {
   EXPECT_EQ(Fixture(geometry::make_crossed_vgroove_tile(radians_from_degrees(50.0))).scene.border_copy_count(), 0u);
 }
 
+// Clear starts (SurfaceScene::clear_start) must never skip a facet. The tightest case: a ray
+// leaving a shallow facet (10°) almost parallel to it, towards a near-vertical wall (89°) across
+// the valley, from a few lifts beyond the valley's clearance. The wall is then only ~1 % further
+// along the ray than the clear radius, while the lift moves the origin towards it: without the
+// margin (SurfaceScene::kClearStartMarginLifts) some of these rays pass the wall and leak (checked).
+TEST(ClearStarts, ARaySkimmingTowardsASteepWallStillMeetsIt) {
+  const double shallow = radians_from_degrees(10.0), wall = radians_from_degrees(89.0);
+  const double valley_x = 0.1, depth = valley_x * std::tan(shallow);
+  Fixture f(profile_tile({0.0, valley_x, valley_x + depth / std::tan(wall), 1.0}, {0.0, -depth, 0.0, 0.0}));
+  const glm::dvec3 facet_normal(std::sin(shallow), 0.0, std::cos(shallow));
+  const double skim = radians_from_degrees(0.5);  // the reflected ray's elevation above the horizontal
+  const glm::dvec3 reflected(std::cos(skim), 0.0, std::sin(skim));
+  const glm::dvec3 down = reflected - 2.0 * glm::dot(reflected, facet_normal) * facet_normal;
+  TraceSettings settings;
+  settings.incident_direction = -down;
+  settings.rays = 20000;
+  const double lift = f.scene.lift();
+  settings.entry_point = [&](std::uint64_t, RayRandomStream& random) {
+    const double from_valley = lift * std::pow(30.0, random.uniform());  // 1 to 30 lifts, along the facet
+    const glm::dvec3 hit(valley_x - from_valley * std::cos(shallow), 0.2 + 0.6 * random.uniform(),
+                         -depth + from_valley * std::sin(shallow));
+    const glm::dvec3 top = hit + down * ((0.0 - hit.z) / down.z);  // where it crosses the tile's top, z = 0
+    return glm::dvec2(top.x - std::floor(top.x), top.y);
+  };
+  const auto result = trace(f.target, settings);
+  EXPECT_EQ(result.energy.leaked_rays, 0u);
+  EXPECT_EQ(result.energy.escaped[0], 1.0);
+  ASSERT_GE(result.energy.bounce_energy.size(), 3u);
+  EXPECT_EQ(result.energy.bounce_energy[1][0], 0.0);  // every ray went on into the wall
+  EXPECT_EQ(result.energy.filtered_queries, 0u);      // from beyond the clearance: lifted queries
+}
+
+// With clear starts the tracer meets the same facets at the same points as from the lifted point
+// alone: the same energies, bounce by bounce, and the same number of queries.
+TEST(ClearStarts, GiveTheSameResultsAsStartingFromTheLiftedPoint) {
+  const std::complex<double> gold(0.43, 2.455);
+  std::vector<std::pair<std::string, geometry::TriMesh>> tiles;
+  tiles.emplace_back("vgroove 60", vgroove_tile(60.0));
+  tiles.emplace_back("vgroove 85", vgroove_tile(85.0));
+  tiles.emplace_back("bumpy", bumpy_tile());
+  tiles.emplace_back("pyramids 60", geometry::make_pyramid_tile(radians_from_degrees(60.0), false));
+  tiles.emplace_back("crossed 50", geometry::make_crossed_vgroove_tile(radians_from_degrees(50.0)));
+  for (auto& [name, mesh] : tiles) {
+    Fixture with(mesh, true), without(mesh, false);
+    ASSERT_TRUE(with.scene.heightfield());
+    ASSERT_FALSE(without.scene.heightfield());
+    for (const double theta : {0.0, 40.0, 80.0, 89.9}) {
+      SCOPED_TRACE(name + " theta " + std::to_string(theta));
+      auto settings = settings_at(theta, 23.0, 20000);
+      settings.eta = {gold};
+      const auto a = trace(with.target, settings), b = trace(without.target, settings);
+      EXPECT_TRUE(a.used.clear_starts);
+      EXPECT_FALSE(b.used.clear_starts);
+      EXPECT_EQ(a.energy.escaped, b.energy.escaped);
+      EXPECT_EQ(a.energy.absorbed, b.energy.absorbed);
+      EXPECT_EQ(a.energy.bounce_energy, b.energy.bounce_energy);
+      EXPECT_EQ(a.energy.embree_queries, b.energy.embree_queries);
+      EXPECT_EQ(a.energy.leaked_rays, 0u);
+    }
+  }
+}
+
 // F = 1: all the energy leaves, at every incidence up to 89.9°, in steep grooves too.
 // An 85° groove needs ~18 bounces at normal incidence; the default cap (1000) is never reached.
 TEST(EnergyConservation, PerfectMirrorsReturnAllEnergyAtEveryIncidence) {
@@ -252,25 +328,29 @@ TEST(EnergyConservation, PerfectMirrorsReturnAllEnergyAtEveryIncidence) {
   tiles.emplace_back("bumpy", bumpy_tile());
   tiles.emplace_back("flat", profile_tile({0.0, 1.0}, {0.0, 0.0}));
   for (auto& [name, mesh] : tiles) {
-    Fixture f(mesh);
-    std::uint64_t most_bounces = 0;
-    for (const double theta : {0.0, 30.0, 60.0, 85.0, 89.9}) {
-      for (const double phi : {0.0, 37.0}) {
-        const auto result = trace(f.target, settings_at(theta, phi, 4000));
-        SCOPED_TRACE(name + " theta " + std::to_string(theta) + " phi " + std::to_string(phi));
-        EXPECT_NEAR(result.energy.escaped[0], 1.0, 1e-12);
-        EXPECT_EQ(result.energy.truncated[0], 0.0);
-        EXPECT_EQ(result.energy.leaked_rays, 0u);
-        const double bounce_sum = std::accumulate(result.energy.bounce_energy.begin(), result.energy.bounce_energy.end(),
-                                                  0.0, [](double s, const auto& e) { return s + e[0]; });
-        EXPECT_NEAR(bounce_sum, 1.0, 1e-12);
-        most_bounces = std::max(most_bounces, result.energy.max_bounces_seen);
+    for (const bool heightfield : {true, false}) {
+      Fixture f(mesh, heightfield);
+      SCOPED_TRACE(heightfield ? "clear starts" : "no clear starts");
+      std::uint64_t most_bounces = 0;
+      for (const double theta : {0.0, 30.0, 60.0, 85.0, 89.9}) {
+        for (const double phi : {0.0, 37.0}) {
+          const auto result = trace(f.target, settings_at(theta, phi, 4000));
+          SCOPED_TRACE(name + " theta " + std::to_string(theta) + " phi " + std::to_string(phi));
+          EXPECT_NEAR(result.energy.escaped[0], 1.0, 1e-12);
+          EXPECT_EQ(result.energy.truncated[0], 0.0);
+          EXPECT_EQ(result.energy.leaked_rays, 0u);
+          const auto& per_bounce = result.energy.bounce_energy;
+          const double bounce_sum = std::accumulate(per_bounce.begin(), per_bounce.end(), 0.0,
+                                                    [](double s, const auto& e) { return s + e[0]; });
+          EXPECT_NEAR(bounce_sum, 1.0, 1e-12);
+          most_bounces = std::max(most_bounces, result.energy.max_bounces_seen);
+        }
       }
-    }
-    RecordProperty(name + " max bounces", static_cast<int>(most_bounces));
-    if (name == "vgroove 85") {
-      EXPECT_GE(most_bounces, 18u);  // normal incidence: ⌈90/(90−85)⌉ = 18 bounces
-      EXPECT_LT(most_bounces, 1000u);
+      RecordProperty(name + " max bounces", static_cast<int>(most_bounces));
+      if (name == "vgroove 85") {
+        EXPECT_GE(most_bounces, 18u);  // normal incidence: ⌈90/(90−85)⌉ = 18 bounces
+        EXPECT_LT(most_bounces, 1000u);
+      }
     }
   }
 }

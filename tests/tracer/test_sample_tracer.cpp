@@ -1,6 +1,8 @@
 // Every kind of generated sample through the tracer: energy conservation with perfect mirrors,
-// the groove-axis rotation, the V-cavity's per-ray cavities, Fresnel of gold on a flat sample.
+// the groove-axis rotation, the V-cavity's per-ray cavities, Fresnel of gold on a flat sample,
+// clear starts for generated samples only.
 #include "core/conventions.h"
+#include "geometry/mesh_io.h"
 #include "geometry/vcavity.h"
 #include "materials/material.h"
 #include "optics/fresnel.h"
@@ -8,7 +10,12 @@
 
 #include <gtest/gtest.h>
 
+#include <unistd.h>
+
 #include <cmath>
+#include <complex>
+#include <filesystem>
+#include <string>
 
 using namespace gonio;
 using namespace gonio::tracer;
@@ -227,4 +234,27 @@ TEST(Watertight, RaysAimedAtVerticesOf2DSurfacesNeverLeak) {
       EXPECT_NEAR(result.energy.escaped[0], 1.0, 1e-12);
     }
   }
+}
+
+// Generated samples are heightfields by construction and are traced with clear starts
+// (SurfaceScene::clear_start); an imported mesh is not promised to be one and is traced without.
+// The same tile, generated and written out and read back, gives the same result either way.
+TEST(ClearStarts, GeneratedSamplesUseThemAndImportedMeshesDoNot) {
+  const std::string path = (std::filesystem::temp_directory_path() /
+                            ("gonio-test-clear-starts-" + std::to_string(::getpid()) + ".obj")).string();
+  const geometry::Microsurface generated = geometry::make_microsurface("pyramids:angle=55");
+  EXPECT_TRUE(generated.heightfield);
+  geometry::write_mesh_file(generated.mesh, path);
+  const geometry::Microsurface imported = geometry::make_microsurface("mesh:" + path + ",periodic=1");
+  std::filesystem::remove(path);
+  EXPECT_FALSE(imported.heightfield);
+  EmbreeDevice device;
+  auto settings = settings_at(35.0, 20.0, 20000);
+  settings.eta = {std::complex<double>(0.43, 2.455)};
+  const TraceResult from_generated = TracedSample(device, generated).trace(settings);
+  const TraceResult from_imported = TracedSample(device, imported).trace(settings);
+  EXPECT_TRUE(from_generated.used.clear_starts);
+  EXPECT_FALSE(from_imported.used.clear_starts);
+  EXPECT_EQ(from_generated.energy.escaped, from_imported.energy.escaped);
+  EXPECT_EQ(from_generated.energy.bounce_energy, from_imported.energy.bounce_energy);
 }

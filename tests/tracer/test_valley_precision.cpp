@@ -23,19 +23,20 @@ struct WideGrating {
   SurfaceScene scene;
   TraceTarget target;
 
-  static TileBounds bounds(double facet_angle_rad) {
+  static TileBounds bounds(double facet_angle_rad, bool heightfield) {
     TileBounds tile;
     tile.periodic = true;
+    tile.heightfield = heightfield;  // as generated samples are traced; false: as an imported mesh
     tile.tile_min = {0.0, 0.0};
     tile.tile_size = {double(kGrooves), double(kGrooves)};
     tile.z_min = -0.5 * std::tan(facet_angle_rad), tile.z_max = 0.0;
     return tile;
   }
-  explicit WideGrating(double facet_angle_deg)
+  WideGrating(double facet_angle_deg, bool heightfield)
       : facet_angle_rad(radians_from_degrees(facet_angle_deg)),
         scene(device,
               geometry::make_vgroove_grating_tile(std::vector<double>(kGrooves, facet_angle_rad), double(kGrooves)),
-              bounds(facet_angle_rad)) {
+              bounds(facet_angle_rad, heightfield)) {
     target.scene = &scene;
   }
 };
@@ -43,9 +44,10 @@ struct WideGrating {
 // Rays at θi, φi = 0 (travelling towards −x) aimed at the rising facet of a random valley, hitting
 // it at a distance s ∈ (0, max_offset) from the valley line x = k + ½: their reflection goes
 // straight into the facet across the valley, so none may escape after one bounce, and none leak.
+// With and without clear starts (SurfaceScene::clear_start).
 void expect_valley_bounces_are_watertight(double facet_angle_deg, double theta_deg, double max_offset,
-                                          std::uint64_t rays) {
-  WideGrating grating(facet_angle_deg);
+                                          std::uint64_t rays, bool heightfield) {
+  WideGrating grating(facet_angle_deg, heightfield);
   const double slope = std::tan(grating.facet_angle_rad);
   const double depth = 0.5 * slope;
   TraceSettings settings;
@@ -62,7 +64,8 @@ void expect_valley_bounces_are_watertight(double facet_angle_deg, double theta_d
     return glm::dvec2(aim.x / width - std::floor(aim.x / width), aim.y / width - std::floor(aim.y / width));
   };
   const TraceResult result = trace(grating.target, settings);
-  SCOPED_TRACE("facet " + std::to_string(facet_angle_deg) + " theta " + std::to_string(theta_deg));
+  SCOPED_TRACE("facet " + std::to_string(facet_angle_deg) + " theta " + std::to_string(theta_deg) +
+               (heightfield ? "" : ", no clear starts"));
   EXPECT_EQ(result.energy.leaked_rays, 0u);
   EXPECT_EQ(result.energy.leaked[0], 0.0);
   EXPECT_NEAR(result.energy.escaped[0], 1.0, 1e-12);
@@ -70,6 +73,12 @@ void expect_valley_bounces_are_watertight(double facet_angle_deg, double theta_d
   // (the others, aimed closer to the valley line than float resolution, meet that one first).
   ASSERT_GE(result.energy.bounce_energy.size(), 3u);
   EXPECT_LT(result.energy.bounce_energy[1][0], 0.75);
+}
+
+void expect_valley_bounces_are_watertight(double facet_angle_deg, double theta_deg, double max_offset,
+                                          std::uint64_t rays) {
+  for (const bool heightfield : {true, false})
+    expect_valley_bounces_are_watertight(facet_angle_deg, theta_deg, max_offset, rays, heightfield);
 }
 
 }  // namespace
