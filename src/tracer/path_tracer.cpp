@@ -396,7 +396,14 @@ void trace_block(const RunContext& run, const Facets& facets, std::uint64_t firs
             query = first_queries[i];  // traced by the chunk's stream
           } else {
             if (lifted) {
-              query = make_query(point + scene.lift() * scene.normal(previous_triangle), direction, 0.0, t_exit);
+              // The lifted origin may be up to lift·|n_i|/|d_i| further than the bounce point from
+              // the plane the ray leaves the box by (axis i): the query goes that much further, or
+              // a hit just inside that plane (across a valley on the box floor, say) would be lost.
+              const glm::dvec3& normal = scene.normal(previous_triangle);
+              const int axis = exit == Exit::SideX ? 0 : (exit == Exit::SideY ? 1 : 2);
+              const double lifted_exit =
+                  exit == Exit::None ? t_exit : t_exit + scene.lift() * std::abs(normal[axis] / direction[axis]);
+              query = make_query(point + scene.lift() * normal, direction, 0.0, lifted_exit);
               const double clear_start = scene.clear_start(clear_radius, direction);
               query.ray.tnear = std::min(query.ray.tfar, static_cast<float>(clear_start));
             } else {

@@ -289,6 +289,38 @@ TEST(ClearStarts, ARaySkimmingTowardsASteepWallStillMeetsIt) {
   EXPECT_EQ(result.energy.filtered_queries, 0u);      // from beyond the clearance: lifted queries
 }
 
+// A lifted query's origin is up to lift·|n_i|/|d_i| further than its bounce point from the plane
+// it leaves the box by; the query must go that much further. In a shallow valley on the box floor
+// (5° grooves), a ray leaving a facet a few lifts from the valley, 3° downwards towards the facet
+// across it, meets that facet just above the floor: before this, the lifted query ended where
+// the bounce point's ray meets the floor and the ray fell through.
+TEST(LiftedQueries, ReachTheBoxFloorFromTheLiftedOrigin) {
+  const double facet = radians_from_degrees(5.0), descent = radians_from_degrees(3.0);
+  Fixture f(vgroove_tile(5.0));
+  const double depth = 0.5 * std::tan(facet);
+  // The facet falling towards +x into the valley at x = ½; its normal leans towards +x.
+  const glm::dvec3 facet_normal(std::sin(facet), 0.0, std::cos(facet));
+  const glm::dvec3 reflected(std::cos(descent), 0.0, -std::sin(descent));
+  const glm::dvec3 down = reflected - 2.0 * glm::dot(reflected, facet_normal) * facet_normal;
+  ASSERT_LT(down.z, 0.0);
+  TraceSettings settings;
+  settings.incident_direction = -down;
+  settings.rays = 20000;
+  const double lift = f.scene.lift();
+  settings.entry_point = [&](std::uint64_t, RayRandomStream& random) {
+    const double from_valley = lift * std::pow(30.0, random.uniform());  // 1 to 30 lifts, along the facet
+    const glm::dvec3 hit(0.5 - from_valley * std::cos(facet), 0.2 + 0.6 * random.uniform(),
+                         -depth + from_valley * std::sin(facet));
+    const glm::dvec3 top = hit + down * ((0.0 - hit.z) / down.z);
+    return glm::dvec2(top.x - std::floor(top.x), top.y);
+  };
+  const auto result = trace(f.target, settings);
+  EXPECT_EQ(result.energy.leaked_rays, 0u);
+  EXPECT_EQ(result.energy.escaped[0], 1.0);
+  ASSERT_GE(result.energy.bounce_energy.size(), 3u);
+  EXPECT_EQ(result.energy.bounce_energy[1][0], 0.0);  // every ray went on into the facet across
+}
+
 // With clear starts the tracer meets the same facets at the same points as from the lifted point
 // alone: the same energies, bounce by bounce, and the same number of queries.
 TEST(ClearStarts, GiveTheSameResultsAsStartingFromTheLiftedPoint) {
