@@ -29,9 +29,9 @@ inline double sum_of_squares_reflectance(double cos_theta, double n2_minus_k2, d
 }
 
 // The loop the compiler vectorizes: a clone for AVX2 (4 bounces per instruction) is chosen at
-// load time where the CPU has it. No FMA clone: contracting a·b + c would change the rounding
-// with the CPU. This file is built with -fno-math-errno, without which std::sqrt keeps a scalar
-// call for errno and nothing vectorizes.
+// load time where the CPU has it. No FMA clone, and the file is built with -ffp-contract=off:
+// contracting a·b + c would change the rounding with the CPU. It is also built with
+// -fno-math-errno, without which std::sqrt keeps a scalar call for errno and nothing vectorizes.
 __attribute__((target_clones("avx2", "default")))
 void sum_of_squares_batch(const double* cos_theta, std::size_t count, double n2_minus_k2, double four_n2_k2,
                           double* reflectance) {

@@ -174,7 +174,8 @@ class SurfaceScene {
 
  private:
   // Subtracted from the clear radius, in lifts (4 float roundings of a coordinate each): the lift
-  // itself, the float origin's rounding, the float vertices, and Embree's rounding of t.
+  // itself, the float origin's rounding and Embree's rounding of t, with room to spare (the
+  // skimming-ray test in tests/tracer/test_path_tracer.cpp leaks with none, not with 1).
   static constexpr double kClearStartMarginLifts = 3.0;
 
   glm::dvec3 normal_of(const std::array<std::uint32_t, 3>& corners) const;  // unit, facing up (0 if degenerate)
