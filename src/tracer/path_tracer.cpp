@@ -150,6 +150,7 @@ struct RunContext {
   EntryStrata strata;                 // the default entry points
   double back_up;       // after a bounce
   double wrap_back_up;  // after re-entering the tile (outside the tile there is nothing to hit)
+  double seam_reach_y;  // how far in y a query goes on past a y wrap plane (SurfaceScene::y_overlap)
 };
 
 enum class Exit { None, Top, Bottom, SideX, SideY };
@@ -186,6 +187,13 @@ void trace_block(const RunContext& run, const Facets& facets, std::uint64_t firs
     if (direction.z > 0.0) consider((upper.z - point.z) / direction.z, Exit::Top);
     if (direction.z < 0.0) consider((lower.z - point.z) / direction.z, Exit::Bottom);
     return std::max(t_exit, 0.0);
+  };
+  // Where a query from `point` ends: a little past the box exit, and on a surface constant along
+  // y, when that exit is a y wrap plane, half the scene's overlap past it (SurfaceScene::y_overlap):
+  // a facet met just beyond the plane, inside a triangle there, is found whatever the rounding of
+  // a ray nearly parallel to it.
+  const auto query_reach = [&](double t_exit, Exit exit, const glm::dvec3& direction) {
+    return exit == Exit::SideY && run.seam_reach_y > 0.0 ? t_exit + run.seam_reach_y / std::abs(direction.y) : t_exit;
   };
   const auto make_query = [&](const glm::dvec3& point, const glm::dvec3& direction, double back_up, double t_exit) {
     const glm::dvec3 origin = point - back_up * direction;
@@ -324,7 +332,7 @@ void trace_block(const RunContext& run, const Facets& facets, std::uint64_t firs
         if (point.y < lower.y || point.y >= upper.y) point.y -= period.y * std::floor((point.y - lower.y) / period.y);
       }
       start.t_exit = box_exit(point, direction, start.exit);
-      first_queries[i] = make_query(point, direction, 0.0, start.t_exit);
+      first_queries[i] = make_query(point, direction, 0.0, query_reach(start.t_exit, start.exit, direction));
     }
     rtcIntersect1M(scene.get(), &coherent_context, first_queries.data(), static_cast<unsigned>(chunk_rays),
                    sizeof(RTCRayHit));
@@ -384,7 +392,7 @@ void trace_block(const RunContext& run, const Facets& facets, std::uint64_t firs
           filter_state.back_window = static_cast<float>(back_up);
           filter_state.previous_triangle = previous_triangle;
           filter_state.nearest_back_face_t = std::numeric_limits<float>::infinity();
-          query = make_query(point, direction, back_up, t_exit);
+          query = make_query(point, direction, back_up, query_reach(t_exit, exit, direction));
           filter_context.embree.filter = filter_hits;
           rtcIntersect1(scene.get(), &filter_context.embree, &query);
           ++tally.embree_queries;
@@ -403,11 +411,11 @@ void trace_block(const RunContext& run, const Facets& facets, std::uint64_t firs
               const int axis = exit == Exit::SideX ? 0 : (exit == Exit::SideY ? 1 : 2);
               const double lifted_exit =
                   exit == Exit::None ? t_exit : t_exit + scene.lift() * std::abs(normal[axis] / direction[axis]);
-              query = make_query(point + scene.lift() * normal, direction, 0.0, lifted_exit);
+              query = make_query(point + scene.lift() * normal, direction, 0.0, query_reach(lifted_exit, exit, direction));
               const double clear_start = scene.clear_start(clear_radius, direction);
               query.ray.tnear = std::min(query.ray.tfar, static_cast<float>(clear_start));
             } else {
-              query = make_query(point, direction, back_up, t_exit);
+              query = make_query(point, direction, back_up, query_reach(t_exit, exit, direction));
             }
             filter_context.embree.filter = nullptr;
             rtcIntersect1(scene.get(), &filter_context.embree, &query);
@@ -459,6 +467,10 @@ void trace_block(const RunContext& run, const Facets& facets, std::uint64_t firs
           // barycentric coordinates: like a wrap, but Embree saw the valley as one watertight edge.
           triangle = scene.tile_triangle(triangle);
           point = scene.point_on_triangle(triangle, hit_u, hit_v);
+          if (run.seam_reach_y > 0.0) {  // met past a y wrap plane: the same point of the surface a period back
+            if (point.y < lower.y) point.y += period.y;
+            if (point.y >= upper.y) point.y -= period.y;
+          }
           near_border = scene.near_border(triangle, hit_u, hit_v);
           clear_radius = scene.clear_radius(triangle, hit_u, hit_v);
           const glm::dvec3& normal = scene.normal(triangle);  // front side = the side the ray came from
@@ -593,6 +605,7 @@ TraceResult run_blocks(const TraceTarget& target, const TraceSettings& settings,
   run.strata = default_entry_strata(*target.scene, settings.rays);
   run.back_up = kBackUpRelative * target.scene->scale();
   run.wrap_back_up = kWrapBackUpRelative * target.scene->scale();
+  run.seam_reach_y = 0.5 * target.scene->y_overlap();
 
   const std::size_t wavelengths = facets.wavelengths();
   const std::size_t blocks = (settings.rays + settings.block_size - 1) / settings.block_size;

@@ -24,6 +24,9 @@ constexpr double kInsideTolerance = 1e-9;
 // the triangle's concave neighbours in double precision (nearest_concave_neighbour_hit): the float
 // ray's origin is only good to ~6e-8 × scale, and a filtered query backs it up by 1e-6 × scale.
 constexpr double kNearBorderRelative = 2.5e-7;
+// How far (× the period) a surface constant along y reaches past its y wrap planes (see the
+// constructor): well beyond the back-ups at a wrap (1e-5 × scale), and immaterial otherwise.
+constexpr double kSeamOverlapRelative = 1e-3;
 
 glm::dvec3 to_glm(const OpenMesh::Vec3d& p) { return {p[0], p[1], p[2]}; }
 
@@ -122,6 +125,19 @@ SurfaceScene::SurfaceScene(const EmbreeDevice& device, const geometry::TriMesh& 
   for (std::size_t triangle = 0; triangle < tile_triangles_; ++triangle) {
     normals_[triangle] = normal_of(triangles_[triangle]);
     constant_along_y_ = constant_along_y_ && normals_[triangle].y == 0.0;
+  }
+  // A surface constant along y (a 1D grating) is the same a period away along y, so its rows of
+  // vertices on the y wrap planes move out past them: a ray that meets a facet where it crosses a
+  // y wrap plane meets it inside a triangle, and not on a boundary edge, which a float ray can
+  // pass just outside of on both sides of the wrap. (Rays grazing along the grooves fell
+  // through a grating so, about 1 in 10^4 of those aimed near edges.) The facets' planes, and so
+  // the normals, stay as they are.
+  if (periodic_ && constant_along_y_) {
+    y_overlap_ = kSeamOverlapRelative * (upper_.y - lower_.y);
+    for (glm::dvec3& p : points_) {
+      if (p.y == lower_.y) p.y = rounded(lower_.y - y_overlap_);
+      if (p.y == upper_.y) p.y = rounded(upper_.y + y_overlap_);
+    }
   }
   // The tile triangles at each tile vertex (border copies, added next, have their own vertices).
   std::vector<std::vector<std::uint32_t>> at_vertex(points_.size());

@@ -96,6 +96,10 @@ class SurfaceScene {
   // grooves run along y in the tile frame, geometry/vgroove.h), so a path does not depend on where
   // along y it enters.
   bool constant_along_y() const { return constant_along_y_; }
+  // A periodic surface constant along y reaches this far (in y) past its y wrap planes: its border
+  // rows of vertices are moved out, so a facet crossing a y wrap plane has no edge there (see the
+  // constructor). 0 for every other surface.
+  double y_overlap() const { return y_overlap_; }
 
   const glm::dvec3& normal(std::uint32_t triangle) const { return records_[triangle].normal; }
   // Starts loading what the tracer reads about `triangle` (a hint; no effect on results).
@@ -193,6 +197,7 @@ class SurfaceScene {
   glm::dvec3 offset_{0.0}, lower_{0.0}, upper_{0.0};
   double start_height_ = 0.0, scale_ = 1.0;
   double lift_ = 0.0, near_border_distance_ = 0.0;
+  double y_overlap_ = 0.0;
   double orientation_ = 1.0;          // −1: the mesh's winding faces down, its normals are flipped
   std::vector<glm::dvec3> points_;    // the float vertices, as doubles (the tile's, then the copies')
   std::vector<std::array<std::uint32_t, 3>> triangles_;  // the tile's, then the border copies

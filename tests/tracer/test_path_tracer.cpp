@@ -210,6 +210,37 @@ TEST(Watertight, RaysAimedAtRidgesValleysAndVerticesNeverLeak) {
   }
 }
 
+// Rays grazing along the grooves of a grating, aimed at a facet exactly where it crosses the y
+// wrap plane (and 1e-9, 1e-12 beside it): the facet's boundary edge there is not shared with any
+// triangle of the scene, and a float ray could pass just outside it before the wrap and again
+// after it, then fall through. A surface constant along y reaches past its y wrap planes instead
+// (SurfaceScene's constructor), so the ray meets the facet inside a triangle.
+TEST(Watertight, RaysGrazingAlongTheGroovesAcrossTheWrapPlaneNeverLeak) {
+  for (const double facet_angle : {30.0, 60.0}) {
+    Fixture f(vgroove_tile(facet_angle));
+    const double slope = std::tan(radians_from_degrees(facet_angle));
+    for (const double theta : {80.0, 87.0, 89.0, 89.9}) {
+      for (const double phi : {60.0, 85.0, 89.0, 95.0, 120.0, 265.0, 271.0}) {
+        auto settings = settings_at(theta, phi, 4000);
+        const glm::dvec3 down = -settings.incident_direction;
+        settings.entry_point = [&](std::uint64_t ray, RayRandomStream& random) {
+          const double offsets[] = {0.0, 1e-9, -1e-9, 1e-12};
+          const double x = 0.02 + 0.46 * random.uniform();  // on the facet falling from x = 0 to ½
+          const glm::dvec3 hit(x, 1.0 + offsets[ray % 4], -x * slope);
+          const glm::dvec3 top = hit + down * ((0.0 - hit.z) / down.z);
+          return glm::dvec2(top.x - std::floor(top.x), top.y - std::floor(top.y));
+        };
+        const auto result = trace(f.target, settings);
+        SCOPED_TRACE("facet " + std::to_string(facet_angle) + " theta " + std::to_string(theta) + " phi " +
+                     std::to_string(phi));
+        EXPECT_EQ(result.energy.leaked_rays, 0u);
+        EXPECT_EQ(result.energy.leaked[0], 0.0);
+        EXPECT_NEAR(result.energy.escaped[0], 1.0, 1e-12);
+      }
+    }
+  }
+}
+
 // A valley on the periodic tile's border: the pyramid array's bases meet at x = 0 and y = 0, so
 // the facet across such a valley is met only after the ray wraps around the tile. Rays aimed
 // exactly at those valleys and the corner, at ±1e-9 around them, and rays bouncing within 1e-6 of
