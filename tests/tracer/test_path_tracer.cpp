@@ -288,6 +288,41 @@ TEST(Watertight, BorderCopiesOnlyWhereAValleyLiesOnTheBorder) {
   EXPECT_EQ(Fixture(geometry::make_crossed_vgroove_tile(radians_from_degrees(50.0))).scene.border_copy_count(), 0u);
 }
 
+namespace {
+
+// Traces rays that bounce off the facet falling towards +x into the valley at x = valley_x (its
+// slope `facet_rad`, its normal leaning towards +x), 1 to 30 lifts from the valley along the
+// facet, and leave it in direction `reflected`.
+TraceResult trace_from_beside_a_valley(const Fixture& f, double facet_rad, double valley_x,
+                                       const glm::dvec3& reflected) {
+  const double depth = valley_x * std::tan(facet_rad);
+  const glm::dvec3 facet_normal(std::sin(facet_rad), 0.0, std::cos(facet_rad));
+  const glm::dvec3 down = reflected - 2.0 * glm::dot(reflected, facet_normal) * facet_normal;
+  EXPECT_LT(down.z, 0.0);
+  TraceSettings settings;
+  settings.incident_direction = -down;
+  settings.rays = 20000;
+  const double lift = f.scene.lift();
+  settings.entry_point = [&](std::uint64_t, RayRandomStream& random) {
+    const double from_valley = lift * std::pow(30.0, random.uniform());
+    const glm::dvec3 hit(valley_x - from_valley * std::cos(facet_rad), 0.2 + 0.6 * random.uniform(),
+                         -depth + from_valley * std::sin(facet_rad));
+    const glm::dvec3 top = hit + down * ((0.0 - hit.z) / down.z);  // where it crosses the tile's top, z = 0
+    return glm::dvec2(top.x - std::floor(top.x), top.y);
+  };
+  return trace(f.target, settings);
+}
+
+// Every ray went on into the facet across the valley, and none leaked.
+void expect_all_met_the_facet_across(const TraceResult& result) {
+  EXPECT_EQ(result.energy.leaked_rays, 0u);
+  EXPECT_EQ(result.energy.escaped[0], 1.0);
+  ASSERT_GE(result.energy.bounce_energy.size(), 3u);
+  EXPECT_EQ(result.energy.bounce_energy[1][0], 0.0);
+}
+
+}  // namespace
+
 // Clear starts (SurfaceScene::clear_start) must never skip a facet. The tightest case: a ray
 // leaving a shallow facet (10°) almost parallel to it, towards a near-vertical wall (89°) across
 // the valley, from a few lifts beyond the valley's clearance. The wall is then only ~1 % further
@@ -297,27 +332,10 @@ TEST(ClearStarts, ARaySkimmingTowardsASteepWallStillMeetsIt) {
   const double shallow = radians_from_degrees(10.0), wall = radians_from_degrees(89.0);
   const double valley_x = 0.1, depth = valley_x * std::tan(shallow);
   Fixture f(profile_tile({0.0, valley_x, valley_x + depth / std::tan(wall), 1.0}, {0.0, -depth, 0.0, 0.0}));
-  const glm::dvec3 facet_normal(std::sin(shallow), 0.0, std::cos(shallow));
   const double skim = radians_from_degrees(0.5);  // the reflected ray's elevation above the horizontal
-  const glm::dvec3 reflected(std::cos(skim), 0.0, std::sin(skim));
-  const glm::dvec3 down = reflected - 2.0 * glm::dot(reflected, facet_normal) * facet_normal;
-  TraceSettings settings;
-  settings.incident_direction = -down;
-  settings.rays = 20000;
-  const double lift = f.scene.lift();
-  settings.entry_point = [&](std::uint64_t, RayRandomStream& random) {
-    const double from_valley = lift * std::pow(30.0, random.uniform());  // 1 to 30 lifts, along the facet
-    const glm::dvec3 hit(valley_x - from_valley * std::cos(shallow), 0.2 + 0.6 * random.uniform(),
-                         -depth + from_valley * std::sin(shallow));
-    const glm::dvec3 top = hit + down * ((0.0 - hit.z) / down.z);  // where it crosses the tile's top, z = 0
-    return glm::dvec2(top.x - std::floor(top.x), top.y);
-  };
-  const auto result = trace(f.target, settings);
-  EXPECT_EQ(result.energy.leaked_rays, 0u);
-  EXPECT_EQ(result.energy.escaped[0], 1.0);
-  ASSERT_GE(result.energy.bounce_energy.size(), 3u);
-  EXPECT_EQ(result.energy.bounce_energy[1][0], 0.0);  // every ray went on into the wall
-  EXPECT_EQ(result.energy.filtered_queries, 0u);      // from beyond the clearance: lifted queries
+  const auto result = trace_from_beside_a_valley(f, shallow, valley_x, {std::cos(skim), 0.0, std::sin(skim)});
+  expect_all_met_the_facet_across(result);
+  EXPECT_EQ(result.energy.filtered_queries, 0u);  // from beyond the clearance: lifted queries
 }
 
 // A lifted query's origin is up to lift·|n_i|/|d_i| further than its bounce point from the plane
@@ -326,30 +344,10 @@ TEST(ClearStarts, ARaySkimmingTowardsASteepWallStillMeetsIt) {
 // across it, meets that facet just above the floor: before this, the lifted query ended where
 // the bounce point's ray meets the floor and the ray fell through.
 TEST(LiftedQueries, ReachTheBoxFloorFromTheLiftedOrigin) {
-  const double facet = radians_from_degrees(5.0), descent = radians_from_degrees(3.0);
+  const double descent = radians_from_degrees(3.0);
   Fixture f(vgroove_tile(5.0));
-  const double depth = 0.5 * std::tan(facet);
-  // The facet falling towards +x into the valley at x = ½; its normal leans towards +x.
-  const glm::dvec3 facet_normal(std::sin(facet), 0.0, std::cos(facet));
-  const glm::dvec3 reflected(std::cos(descent), 0.0, -std::sin(descent));
-  const glm::dvec3 down = reflected - 2.0 * glm::dot(reflected, facet_normal) * facet_normal;
-  ASSERT_LT(down.z, 0.0);
-  TraceSettings settings;
-  settings.incident_direction = -down;
-  settings.rays = 20000;
-  const double lift = f.scene.lift();
-  settings.entry_point = [&](std::uint64_t, RayRandomStream& random) {
-    const double from_valley = lift * std::pow(30.0, random.uniform());  // 1 to 30 lifts, along the facet
-    const glm::dvec3 hit(0.5 - from_valley * std::cos(facet), 0.2 + 0.6 * random.uniform(),
-                         -depth + from_valley * std::sin(facet));
-    const glm::dvec3 top = hit + down * ((0.0 - hit.z) / down.z);
-    return glm::dvec2(top.x - std::floor(top.x), top.y);
-  };
-  const auto result = trace(f.target, settings);
-  EXPECT_EQ(result.energy.leaked_rays, 0u);
-  EXPECT_EQ(result.energy.escaped[0], 1.0);
-  ASSERT_GE(result.energy.bounce_energy.size(), 3u);
-  EXPECT_EQ(result.energy.bounce_energy[1][0], 0.0);  // every ray went on into the facet across
+  expect_all_met_the_facet_across(
+      trace_from_beside_a_valley(f, radians_from_degrees(5.0), 0.5, {std::cos(descent), 0.0, -std::sin(descent)}));
 }
 
 // With clear starts the tracer meets the same facets at the same points as from the lifted point
