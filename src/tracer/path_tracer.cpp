@@ -188,14 +188,13 @@ void trace_block(const RunContext& run, const Facets& facets, std::uint64_t firs
     if (direction.z < 0.0) consider((lower.z - point.z) / direction.z, Exit::Bottom);
     return std::max(t_exit, 0.0);
   };
-  // Where a query from `point` ends: a little past the box exit, and on a surface constant along
-  // y, when that exit is a y wrap plane, half the scene's overlap past it (SurfaceScene::y_overlap):
-  // a facet met just beyond the plane, inside a triangle there, is found whatever the rounding of
-  // a ray nearly parallel to it.
-  const auto query_reach = [&](double t_exit, Exit exit, const glm::dvec3& direction) {
-    return exit == Exit::SideY && run.seam_reach_y > 0.0 ? t_exit + run.seam_reach_y / std::abs(direction.y) : t_exit;
-  };
-  const auto make_query = [&](const glm::dvec3& point, const glm::dvec3& direction, double back_up, double t_exit) {
+  // A query from `point`, backed up along the ray, that ends a little past where the ray leaves the
+  // box (`t_exit`, by `exit`). On a surface constant along y, when that exit is a y wrap plane, it
+  // goes half the scene's overlap further (SurfaceScene::y_overlap): a facet met just beyond the
+  // plane, inside a triangle there, is found whatever the rounding of a ray nearly parallel to it.
+  const auto make_query = [&](const glm::dvec3& point, const glm::dvec3& direction, double back_up, double t_exit,
+                              Exit exit) {
+    if (exit == Exit::SideY && run.seam_reach_y > 0.0) t_exit += run.seam_reach_y / std::abs(direction.y);
     const glm::dvec3 origin = point - back_up * direction;
     RTCRayHit query;
     query.ray.org_x = static_cast<float>(origin.x);
@@ -307,7 +306,7 @@ void trace_block(const RunContext& run, const Facets& facets, std::uint64_t firs
         const glm::dvec3 wi = settings.incident_direction_per_ray(ray, random);
         if (!(wi.z > 0.0)) {  // from below the horizon: never reaches the sample
           start.below_horizon = true;
-          first_queries[i] = make_query(glm::dvec3(0.0), glm::dvec3(0.0, 0.0, -1.0), 0.0, 0.0);
+          first_queries[i] = make_query(glm::dvec3(0.0), glm::dvec3(0.0, 0.0, -1.0), 0.0, 0.0, Exit::None);
           first_queries[i].ray.tfar = -1.0f;  // inactive: Embree skips a ray with tfar < tnear
           continue;
         }
@@ -332,7 +331,7 @@ void trace_block(const RunContext& run, const Facets& facets, std::uint64_t firs
         if (point.y < lower.y || point.y >= upper.y) point.y -= period.y * std::floor((point.y - lower.y) / period.y);
       }
       start.t_exit = box_exit(point, direction, start.exit);
-      first_queries[i] = make_query(point, direction, 0.0, query_reach(start.t_exit, start.exit, direction));
+      first_queries[i] = make_query(point, direction, 0.0, start.t_exit, start.exit);
     }
     rtcIntersect1M(scene.get(), &coherent_context, first_queries.data(), static_cast<unsigned>(chunk_rays),
                    sizeof(RTCRayHit));
@@ -392,7 +391,7 @@ void trace_block(const RunContext& run, const Facets& facets, std::uint64_t firs
           filter_state.back_window = static_cast<float>(back_up);
           filter_state.previous_triangle = previous_triangle;
           filter_state.nearest_back_face_t = std::numeric_limits<float>::infinity();
-          query = make_query(point, direction, back_up, query_reach(t_exit, exit, direction));
+          query = make_query(point, direction, back_up, t_exit, exit);
           filter_context.embree.filter = filter_hits;
           rtcIntersect1(scene.get(), &filter_context.embree, &query);
           ++tally.embree_queries;
@@ -411,11 +410,11 @@ void trace_block(const RunContext& run, const Facets& facets, std::uint64_t firs
               const int axis = exit == Exit::SideX ? 0 : (exit == Exit::SideY ? 1 : 2);
               const double lifted_exit =
                   exit == Exit::None ? t_exit : t_exit + scene.lift() * std::abs(normal[axis] / direction[axis]);
-              query = make_query(point + scene.lift() * normal, direction, 0.0, query_reach(lifted_exit, exit, direction));
+              query = make_query(point + scene.lift() * normal, direction, 0.0, lifted_exit, exit);
               const double clear_start = scene.clear_start(clear_radius, direction);
               query.ray.tnear = std::min(query.ray.tfar, static_cast<float>(clear_start));
             } else {
-              query = make_query(point, direction, back_up, query_reach(t_exit, exit, direction));
+              query = make_query(point, direction, back_up, t_exit, exit);
             }
             filter_context.embree.filter = nullptr;
             rtcIntersect1(scene.get(), &filter_context.embree, &query);

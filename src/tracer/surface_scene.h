@@ -127,7 +127,7 @@ class SurfaceScene {
   // the triangle's clearance (below) or than near_border_distance(), whichever is larger? A bounce
   // point there leaves by a filtered query and is tested against the concave neighbours in double.
   bool near_border(std::uint32_t triangle, double u, double v) const {
-    return std::min({1.0 - u - v, u, v}) < static_cast<double>(records_[triangle].near_border_barycentric);
+    return least_barycentric(u, v) < static_cast<double>(records_[triangle].near_border_barycentric);
   }
   // Closer than this to a valley line, a float ray cannot tell on which side of it it passes
   // (its origin is good to ~6e-8 × scale, and a filtered query backs it up by 1e-6 × scale).
@@ -166,7 +166,7 @@ class SurfaceScene {
   // A ray going straight up meets nothing at all (infinity).
   double clear_radius(std::uint32_t triangle, double u, double v) const {
     if (clear_radius_per_barycentric_.empty()) return 0.0;
-    return std::min({1.0 - u - v, u, v}) * static_cast<double>(clear_radius_per_barycentric_[triangle]);
+    return least_barycentric(u, v) * static_cast<double>(clear_radius_per_barycentric_[triangle]);
   }
   double clear_start(double clear_radius, const glm::dvec3& direction) const {
     const double clear = clear_radius - kClearStartMarginLifts * lift_;
@@ -177,6 +177,9 @@ class SurfaceScene {
   bool heightfield() const { return !clear_radius_per_barycentric_.empty(); }  // TileBounds::heightfield
 
  private:
+  // How near the point at barycentric (u, v) is to its triangle's border, in units of the height
+  // from the nearest edge's opposite corner (near_border, clear_radius).
+  static double least_barycentric(double u, double v) { return std::min({1.0 - u - v, u, v}); }
   // Subtracted from the clear radius, in lifts (4 float roundings of a coordinate each): the lift
   // itself, the float origin's rounding and Embree's rounding of t, with room to spare (the
   // skimming-ray test in tests/tracer/test_path_tracer.cpp leaks with none, not with 1).

@@ -418,8 +418,8 @@ int main(int argc, char** argv) {
       {"gaussian: heightfield 256x256 (131k triangles)", "gaussian:slope=0.5,size=256"},
   };
   EmbreeDevice device(device_config);
-  std::printf("bench_tracer: theta_i = %.0f deg, %llu paths per run, best of %d rounds (the variants take turns in each)\n", theta_i_deg,
-              (unsigned long long)paths, repeats);
+  std::printf("bench_tracer: theta_i = %.0f deg, %llu paths per run, best of %d rounds (the variants take turns in each)\n",
+              theta_i_deg, (unsigned long long)paths, repeats);
   std::printf("  Embree %s, device config '%s', CPU %s, %u hardware threads\n", embree_version().c_str(),
               device_config.c_str(), cpu_model().c_str(), std::thread::hardware_concurrency());
   std::printf("  load average at start: %s\n", load_average().c_str());
