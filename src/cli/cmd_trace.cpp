@@ -6,7 +6,8 @@
 //   escaped, absorbed, truncated, missed, leaked   fractions of the incident energy
 //   bounce_energy [E1, E2, ...]   Ek = fraction leaving after exactly k bounces
 //   max_bounces_seen, leaked_rays, truncated_rays, embree_queries, filtered_queries (the part of
-//   them asked with the intersection filter), sample, theta_i_deg, phi_i_deg, seed,
+//   them asked with the intersection filter), slip_retries (runs of queries asked again after a
+//   ray slipped past a vertex, tracer/path_tracer.cpp), sample, theta_i_deg, phi_i_deg, seed,
 //   max_bounces, material, wavelengths_nm, eta ([n, k] per wavelength), used {...}
 // With several --wavelength values every energy figure becomes an array with one entry per
 // wavelength (in the order given), and bounce_energy an array of such arrays (one per k).
@@ -86,6 +87,7 @@ int run_trace(const TraceOptions& options) {
       {"truncated_rays", energy.truncated_rays},
       {"embree_queries", energy.embree_queries},
       {"filtered_queries", energy.filtered_queries},
+      {"slip_retries", energy.slip_retries},
       {"sample", options.sample.sample},
       {"theta_i_deg", options.theta_i_deg},
       {"phi_i_deg", options.phi_i_deg},

@@ -59,6 +59,7 @@ void EnergyTally::add(const EnergyTally& other) {
   truncated_rays += other.truncated_rays;
   embree_queries += other.embree_queries;
   filtered_queries += other.filtered_queries;
+  slip_retries += other.slip_retries;
   max_bounces_seen = std::max(max_bounces_seen, other.max_bounces_seen);
 }
 
@@ -77,6 +78,9 @@ constexpr double kWrapBackUpRelative = 1e-5;
 // to the surface, e.g. along a groove, and would wrap forever: its energy is reported as truncated.
 // (A grazing 89.9° ray along 85° grooves needs ~3300 crossings to reach the valley.)
 constexpr std::uint64_t kMaxWrapsPerPath = std::uint64_t{1} << 16;
+// A run of queries that slipped past a vertex is asked again up to this many times, each from
+// further beside the ray's line (slip_retry_offset).
+constexpr int kSlipRetries = 4;
 
 // Facet reflectance policies: the tracer is compiled once per policy, so F = 1 costs nothing and
 // one wavelength has no spectral loop.
@@ -123,6 +127,22 @@ glm::dvec3 cosine_weighted_direction(const glm::dvec3& n, double u0, double u1) 
   glm::dvec3 b1, b2;
   orthonormal_basis(n, b1, b2);
   return radius * std::cos(phi) * b1 + radius * std::sin(phi) * b2 + std::sqrt(std::max(0.0, 1.0 - u0)) * n;
+}
+
+// The offset, in lifts, of the `attempt`-th start of a run of queries asked again after a slip:
+// across the ray `d`, never behind the facet of normal `n` the run starts from (0: none), and
+// further out each time. (A ray within ~0.1 float rounding of a vertex may miss every triangle
+// around it; a lift is 4 roundings.)
+glm::dvec3 slip_retry_offset(const glm::dvec3& d, const glm::dvec3& n, int attempt) {
+  glm::dvec3 side_1, side_2;
+  orthonormal_basis(d, side_1, side_2);
+  const glm::dvec3 across = n - glm::dot(n, d) * d;  // the part of n across the ray
+  if (glm::length(across) > 1e-3) {
+    side_1 = glm::normalize(across);
+    side_2 = glm::cross(d, side_1);
+  }
+  const glm::dvec3 sides[] = {side_1, glm::normalize(side_1 + side_2), glm::normalize(side_1 - side_2), side_1};
+  return (1.0 + attempt) * sides[attempt % 4];
 }
 
 // Sets flush-to-zero / denormals-are-zero for one block (Embree's recommendation), restoring the
@@ -205,7 +225,11 @@ void trace_block(const RunContext& run, const Facets& facets, std::uint64_t firs
     query.ray.dir_z = static_cast<float>(direction.z);
     query.ray.tnear = 0.0f;
     // A little past the exit, so a hit on a facet's border edge at the wrap plane is not lost.
-    query.ray.tfar = static_cast<float>(back_up + t_exit + run.back_up);
+    // Nothing lies below the box floor, so a query leaving by it goes on without end: a ray that
+    // meets a valley on the floor nearly parallel to its facets has a float t rounded by up to
+    // ~1e-7·scale/|d·n| past the exit (rays grazing along a groove's valley fell through so).
+    query.ray.tfar = exit == Exit::Bottom ? std::numeric_limits<float>::infinity()
+                                          : static_cast<float>(back_up + t_exit + run.back_up);
     query.ray.time = 0.0f;
     query.ray.mask = 0xFFFFFFFFu;
     query.ray.id = 0;
@@ -362,6 +386,15 @@ void trace_block(const RunContext& run, const Facets& facets, std::uint64_t firs
       double clear_radius = 0.0;  // and SurfaceScene::clear_radius there
       std::uint64_t wraps = 0;
       bool leaked = false;
+      // Where the path's current run of queries began (its start, or its last bounce point): a
+      // query that slipped past a vertex (`slipped`, below) may be noticed only after the ray has
+      // wrapped around the tile, so the whole run is asked again, from beside its start.
+      struct RunStart {
+        glm::dvec3 point{0.0};
+        std::uint32_t triangle = UINT32_MAX;  // the facet it lies on (none at the ray's start)
+        std::uint64_t wraps = 0;
+      } run_start{point, UINT32_MAX, 0};
+      int slip_retries = 0;  // of the current run
 
       Fate fate;
       while (true) {
@@ -431,6 +464,7 @@ void trace_block(const RunContext& run, const Facets& facets, std::uint64_t firs
           ask_with_filter();
         }
         first_query_done = false;
+
         bool hit = query.hit.geomID != RTC_INVALID_GEOMETRY_ID;
         std::uint32_t triangle = query.hit.primID;
         double hit_u = query.hit.u, hit_v = query.hit.v;
@@ -449,11 +483,39 @@ void trace_block(const RunContext& run, const Facets& facets, std::uint64_t firs
           }
         }
 
-        // A ray that crossed a facet from behind before its hit (beyond the facet it just left)
-        // was inside the material: count it (a leak must never happen).
-        if (filtered && filter_state.nearest_back_face_t > back_up + run.back_up &&
-            filter_state.nearest_back_face_t < t_end - run.back_up) {
-          leaked = true;
+        // Did the float ray slip into the material? Embree's robust test is watertight across
+        // edges, not at vertices: a ray within ~0.1 float rounding of a vertex can miss every
+        // triangle around it (so can one crossing a wrap plane right at a rim on the border, whose
+        // facet beyond has its edge there). The ray then goes on under the surface: it falls
+        // through a periodic tile, or crosses a facet from behind (a back face beyond the facet
+        // just left) before its hit, which is how a ray that only touched the surface within
+        // rounding, grazing a ridge, looks too (asking it again does no harm).
+        const bool slipped =
+            hit ? filtered && filter_state.nearest_back_face_t > back_up + run.back_up &&
+                      filter_state.nearest_back_face_t < t_end - run.back_up
+                : periodic && exit == Exit::Bottom;
+        if (slipped) [[unlikely]] {
+          if (slip_retries < kSlipRetries) {
+            // The slip may lie before a wrap: the whole run again, from its start moved off the
+            // ray's line by a lift or more, in front of the facet it leaves (if any). From a bounce
+            // point its first query goes with the filter and the facets across valleys in double.
+            previous_triangle = run_start.triangle;
+            const glm::dvec3 off_facet =
+                previous_triangle == UINT32_MAX ? glm::dvec3(0.0) : scene.normal(previous_triangle);
+            point = run_start.point + slip_retry_offset(direction, off_facet, slip_retries) * scene.lift();
+            if (previous_triangle == UINT32_MAX && periodic) {  // the ray's start: back into the tile
+              point.x -= period.x * std::floor((point.x - lower.x) / period.x);
+              point.y -= period.y * std::floor((point.y - lower.y) / period.y);
+            }
+            wraps = run_start.wraps;
+            near_border = previous_triangle != UINT32_MAX;
+            clear_radius = 0.0;
+            first_query_done = false;
+            ++slip_retries;
+            ++tally.slip_retries;
+            continue;
+          }
+          if (hit) leaked = true;  // (no hit: it falls through, below)
         }
 
         if (hit) {
@@ -492,6 +554,8 @@ void trace_block(const RunContext& run, const Facets& facets, std::uint64_t firs
             direction = glm::normalize(frame.scene_from_sample * reflect_about(-sample_direction, sample_normal));
           }
           previous_triangle = triangle;
+          run_start = {point, triangle, wraps};
+          slip_retries = 0;
           continue;
         }
 

@@ -137,6 +137,7 @@ struct EnergyTally {
   std::uint64_t max_bounces_seen = 0;
   std::uint64_t embree_queries = 0;    // rtcIntersect calls (bounce rays + wrap-around continuations)
   std::uint64_t filtered_queries = 0;  // of those, asked with the intersection filter (near a border, or again)
+  std::uint64_t slip_retries = 0;      // runs of queries traced again from beside a ray that slipped past a vertex
 
   explicit EnergyTally(std::size_t wavelengths = 1);
   std::size_t wavelengths() const { return escaped.size(); }

@@ -241,6 +241,34 @@ TEST(Watertight, RaysGrazingAlongTheGroovesAcrossTheWrapPlaneNeverLeak) {
   }
 }
 
+// A valley on the box floor, met by rays grazing along it: aimed exactly at the valley line of a
+// groove tile, nearly parallel to both its facets, a ray meets them within rounding of the floor,
+// and Embree's float t may round past the floor (by ~1e-7·scale/|d·n|, far more than the query's
+// margin). A query that leaves by the floor goes on without end (nothing lies below it).
+TEST(Watertight, RaysGrazingAlongAValleyOnTheFloorNeverLeak) {
+  for (const double facet_angle : {45.0, 80.0}) {
+    Fixture f(vgroove_tile(facet_angle));
+    const double depth = 0.5 * std::tan(radians_from_degrees(facet_angle));
+    for (const double theta : {80.0, 85.0, 89.0}) {
+      for (const double phi : {89.5, 90.0, 90.03, 269.97, 271.0}) {
+        auto settings = settings_at(theta, phi, 4000);
+        const glm::dvec3 down = -settings.incident_direction;
+        settings.entry_point = [&](std::uint64_t, RayRandomStream& random) {
+          const glm::dvec3 hit(0.5, random.uniform(), -depth);  // on the valley line
+          const glm::dvec3 top = hit + down * ((0.0 - hit.z) / down.z);
+          return glm::dvec2(top.x - std::floor(top.x), top.y - std::floor(top.y));
+        };
+        const auto result = trace(f.target, settings);
+        SCOPED_TRACE("facet " + std::to_string(facet_angle) + " theta " + std::to_string(theta) + " phi " +
+                     std::to_string(phi));
+        EXPECT_EQ(result.energy.leaked_rays, 0u);
+        EXPECT_EQ(result.energy.slip_retries, 0u);  // found at once, not on a retry after falling through
+        EXPECT_NEAR(result.energy.escaped[0], 1.0, 1e-12);
+      }
+    }
+  }
+}
+
 // A valley on the periodic tile's border: the pyramid array's bases meet at x = 0 and y = 0, so
 // the facet across such a valley is met only after the ray wraps around the tile. Rays aimed
 // exactly at those valleys and the corner, at ±1e-9 around them, and rays bouncing within 1e-6 of

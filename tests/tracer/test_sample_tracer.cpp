@@ -236,6 +236,65 @@ TEST(Watertight, RaysAimedAtVerticesOf2DSurfacesNeverLeak) {
   }
 }
 
+// A grating's tile border along its grooves is a rim (a ridge): a ray that crosses the wrap plane
+// right at the rim, descending more steeply than the facet beyond it, meets that facet at its edge
+// on the border, just after the wrap. That edge has no neighbour in the scene (border copies are
+// made across valleys only), so a float ray can pass just outside it and, having wrapped, go on
+// under the surface: up to 22 of 8000 rays aimed at the rims and tile corners of a 64-groove tile
+// leaked. The tracer notices where the ray comes out (it falls through or crosses a facet from
+// behind) and traces the run again from beside the ray, from its start before the wrap.
+TEST(Watertight, RaysCrossingTheWrapPlaneAtARimNeverLeak) {
+  EmbreeDevice device;
+  for (const std::string spec : {"vgroove:distribution=beckmann,alpha=3,grooves=64", "vgroove:distribution=beckmann,alpha=0.5,grooves=64"}) {
+    const TracedSample sample(device, geometry::make_microsurface(spec));
+    for (const double theta : {5.0, 20.0, 40.0}) {
+      for (const double phi : {160.0, 180.0, 200.0, 340.0, 0.0, 20.0}) {
+        auto settings = settings_at(theta, phi, 8000);
+        settings.entry_point = [](std::uint64_t ray, RayRandomStream& random) {
+          const double on_border[] = {0.0, 1e-9, 1.0 - 1e-9, 1e-12};
+          const double x = on_border[ray % 4];  // the rim at the tile border (z = 0: the top plane)
+          const double y = (ray / 4) % 2 == 0 ? on_border[(ray / 8) % 4] : random.uniform();  // or a tile corner
+          return glm::dvec2(x, y);
+        };
+        const auto result = sample.trace(settings);
+        SCOPED_TRACE(spec + " theta " + std::to_string(theta) + " phi " + std::to_string(phi));
+        EXPECT_EQ(result.energy.leaked_rays, 0u);
+        EXPECT_NEAR(result.energy.escaped[0], 1.0, 1e-12);
+      }
+    }
+  }
+}
+
+// Embree's robust triangle test is watertight across an edge, not at a vertex: a float ray within
+// ~0.1 rounding of a vertex can miss all six triangles around it (checked on a Gaussian
+// heightfield) and go on under the surface. The tracer notices (the ray falls through the tile or
+// crosses a facet from behind) and traces that run of queries again from a lift beside the ray.
+TEST(Watertight, RaysThatSlipPastAVertexAreTracedAgainFromBesideIt) {
+  EmbreeDevice device;
+  const TracedSample sample(device, geometry::make_microsurface("gaussian:slope=0.5,size=64"));
+  const SurfaceScene& scene = sample.scene();
+  std::uint64_t retries = 0;
+  for (const double theta : {20.0, 50.0}) {
+    for (const double phi : {0.0, 130.0, 250.0}) {
+      auto settings = settings_at(theta, phi, 20000);
+      const glm::dvec3 down = -settings.incident_direction;
+      settings.entry_point = [&](std::uint64_t, RayRandomStream& random) {  // aimed at a random vertex
+        const auto triangle = static_cast<std::uint32_t>(random.uniform() * scene.triangle_count());
+        const glm::dvec3 vertex = scene.point_on_triangle(triangle, 0.0, 0.0);
+        const glm::dvec3 top = vertex + down * ((scene.upper().z - vertex.z) / down.z);
+        const glm::dvec2 unit = (glm::dvec2(top) - glm::dvec2(scene.lower())) / scene.period();
+        return unit - glm::floor(unit);
+      };
+      const auto result = sample.trace(settings);
+      SCOPED_TRACE("theta " + std::to_string(theta) + " phi " + std::to_string(phi));
+      EXPECT_EQ(result.energy.leaked_rays, 0u);
+      EXPECT_NEAR(result.energy.escaped[0], 1.0, 1e-12);
+      retries += result.energy.slip_retries;
+    }
+  }
+  EXPECT_GT(retries, 0u);  // the case arises
+}
+
 // Generated samples are heightfields by construction and are traced with clear starts
 // (SurfaceScene::clear_start); an imported mesh is not promised to be one and is traced without.
 // The same tile, generated and written out and read back, gives the same result either way.
