@@ -2,7 +2,7 @@
 // beside the edges and corners of every generated sample's triangles, 1 to 10^4 lifts away
 // (SurfaceScene::lift), from random, grazing and near-horizon directions, traced with and without
 // clear starts (SurfaceScene::clear_start). No ray may cross a facet from behind or fall through.
-// 9.6 million rays, ~16 s on one core. Before the fixes of session 7 (a query leaving by the box
+// 10.8 million rays, ~17 s on one core. Before the fixes of session 7 (a query leaving by the box
 // floor goes on without end; a run of queries that slipped past a vertex is traced again) up to
 // 1756 of 100000 rays per case leaked (tests/tracer/test_path_tracer.cpp and
 // test_sample_tracer.cpp hold one focused test per fault).
@@ -53,11 +53,21 @@ TraceResult trace_at_edges(const TraceTarget& target, Directions directions, std
   TraceSettings settings;
   settings.rays = rays;
   settings.seed = seed;
-  // The hooks run in ray order on one thread per block: the entry point knows the ray's direction.
+  // The hooks run in ray order on one thread per block (the V-cavity's frame point first): the
+  // entry point knows the ray's direction in the scene.
+  thread_local RayFrame cavity_frame;
   thread_local glm::dvec3 towards_surface_scene;
+  if (target.frame_per_ray) {
+    settings.frame_point = [&](std::uint64_t, RayRandomStream& random) {
+      const glm::dvec2 u(random.uniform(), random.uniform());
+      cavity_frame = target.frame_per_ray(u);
+      return u;
+    };
+  }
   settings.incident_direction_per_ray = [&](std::uint64_t, RayRandomStream& random) {
     const glm::dvec3 wi = incident_direction(directions, random);
-    towards_surface_scene = glm::normalize(target.frame.scene_from_sample * -wi);
+    const RayFrame& frame = target.frame_per_ray ? cavity_frame : target.frame;
+    towards_surface_scene = glm::normalize(frame.scene_from_sample * -wi);
     return wi;
   };
   settings.entry_point = [&](std::uint64_t, RayRandomStream& random) {
@@ -123,7 +133,9 @@ INSTANTIATE_TEST_SUITE_P(
                       StressCase{"pyramids:angle=60,inverted=1", 100000},
                       StressCase{"pyramids:angle=85,inverted=1", 100000}, StressCase{"crossed:angle=50", 100000},
                       StressCase{"crossed:angle=85", 100000}, StressCase{"gaussian:slope=0.5,size=64", 100000},
-                      StressCase{"gaussian:slope=2,size=64", 100000}),
+                      StressCase{"gaussian:slope=2,size=64", 100000},
+                      StressCase{"vcavity:distribution=beckmann,alpha=0.5", 100000},
+                      StressCase{"vcavity:distribution=ggx,alpha=2", 100000}),
     [](const ::testing::TestParamInfo<StressCase>& info) {
       std::string name = info.param.spec;
       for (char& c : name) {
