@@ -182,6 +182,20 @@ void expect_no_leaks(const Fixture& f, const std::string& name, std::initializer
   }
 }
 
+// Traces `rays` rays from (θ, φ), each aimed at the point aim(ray, random) of a unit tile whose top
+// is z = 0: it enters where it crosses the top on its way there.
+TraceResult trace_aimed(const Fixture& f, double theta_deg, double phi_deg, std::uint64_t rays,
+                        const std::function<glm::dvec3(std::uint64_t, RayRandomStream&)>& aim) {
+  auto settings = settings_at(theta_deg, phi_deg, rays);
+  const glm::dvec3 down = -settings.incident_direction;
+  settings.entry_point = [&](std::uint64_t ray, RayRandomStream& random) {
+    const glm::dvec3 point = aim(ray, random);
+    const glm::dvec3 top = point + down * ((0.0 - point.z) / down.z);
+    return glm::dvec2(top.x - std::floor(top.x), top.y - std::floor(top.y));
+  };
+  return trace(f.target, settings);
+}
+
 }  // namespace
 
 // Rays aimed exactly at ridge lines (the tile border, z = 0), valley lines and vertices (corners
@@ -221,16 +235,11 @@ TEST(Watertight, RaysGrazingAlongTheGroovesAcrossTheWrapPlaneNeverLeak) {
     const double slope = std::tan(radians_from_degrees(facet_angle));
     for (const double theta : {80.0, 87.0, 89.0, 89.9}) {
       for (const double phi : {60.0, 85.0, 89.0, 95.0, 120.0, 265.0, 271.0}) {
-        auto settings = settings_at(theta, phi, 4000);
-        const glm::dvec3 down = -settings.incident_direction;
-        settings.entry_point = [&](std::uint64_t ray, RayRandomStream& random) {
+        const auto result = trace_aimed(f, theta, phi, 4000, [&](std::uint64_t ray, RayRandomStream& random) {
           const double offsets[] = {0.0, 1e-9, -1e-9, 1e-12};
           const double x = 0.02 + 0.46 * random.uniform();  // on the facet falling from x = 0 to ½
-          const glm::dvec3 hit(x, 1.0 + offsets[ray % 4], -x * slope);
-          const glm::dvec3 top = hit + down * ((0.0 - hit.z) / down.z);
-          return glm::dvec2(top.x - std::floor(top.x), top.y - std::floor(top.y));
-        };
-        const auto result = trace(f.target, settings);
+          return glm::dvec3(x, 1.0 + offsets[ray % 4], -x * slope);
+        });
         SCOPED_TRACE("facet " + std::to_string(facet_angle) + " theta " + std::to_string(theta) + " phi " +
                      std::to_string(phi));
         EXPECT_EQ(result.energy.leaked_rays, 0u);
@@ -251,14 +260,9 @@ TEST(Watertight, RaysGrazingAlongAValleyOnTheFloorNeverLeak) {
     const double depth = 0.5 * std::tan(radians_from_degrees(facet_angle));
     for (const double theta : {80.0, 85.0, 89.0}) {
       for (const double phi : {89.5, 90.0, 90.03, 269.97, 271.0}) {
-        auto settings = settings_at(theta, phi, 4000);
-        const glm::dvec3 down = -settings.incident_direction;
-        settings.entry_point = [&](std::uint64_t, RayRandomStream& random) {
-          const glm::dvec3 hit(0.5, random.uniform(), -depth);  // on the valley line
-          const glm::dvec3 top = hit + down * ((0.0 - hit.z) / down.z);
-          return glm::dvec2(top.x - std::floor(top.x), top.y - std::floor(top.y));
-        };
-        const auto result = trace(f.target, settings);
+        const auto result = trace_aimed(f, theta, phi, 4000, [&](std::uint64_t, RayRandomStream& random) {
+          return glm::dvec3(0.5, random.uniform(), -depth);  // on the valley line
+        });
         SCOPED_TRACE("facet " + std::to_string(facet_angle) + " theta " + std::to_string(theta) + " phi " +
                      std::to_string(phi));
         EXPECT_EQ(result.energy.leaked_rays, 0u);
