@@ -81,6 +81,11 @@ constexpr std::uint64_t kMaxWrapsPerPath = std::uint64_t{1} << 16;
 // A run of queries that slipped past a vertex is asked again up to this many times, each from
 // further beside the ray's line (slip_retry_offset).
 constexpr int kSlipRetries = 4;
+// A ray that crosses a facet from behind within this many float roundings (SurfaceScene::rounding,
+// over |d·n|) of the facet's border has only touched the surface: it skimmed a ridge, and may go on.
+// (A near-horizontal ray skimming the rims of a grating at their height touches one every few
+// wraps, wherever its retries start.)
+constexpr double kTouchRoundings = 16.0;
 
 // Facet reflectance policies: the tracer is compiled once per policy, so F = 1 costs nothing and
 // one wavelength has no spectral loop.
@@ -488,12 +493,18 @@ void trace_block(const RunContext& run, const Facets& facets, std::uint64_t firs
         // triangle around it (so can one crossing a wrap plane right at a rim on the border, whose
         // facet beyond has its edge there). The ray then goes on under the surface: it falls
         // through a periodic tile, or crosses a facet from behind (a back face beyond the facet
-        // just left) before its hit, which is how a ray that only touched the surface within
-        // rounding, grazing a ridge, looks too (asking it again does no harm).
-        const bool slipped =
-            hit ? filtered && filter_state.nearest_back_face_t > back_up + run.back_up &&
-                      filter_state.nearest_back_face_t < t_end - run.back_up
-                : periodic && exit == Exit::Bottom;
+        // just left) before its hit, deeper inside that facet than rounding. (A ray that only
+        // touched the surface, skimming a ridge within rounding, crosses it at its border.)
+        const auto crossed_a_facet_from_behind = [&] {
+          const float crossed = filter_state.nearest_back_face_t;
+          if (!(filtered && crossed > back_up + run.back_up && crossed < t_end - run.back_up)) return false;
+          const glm::dvec3 origin(query.ray.org_x, query.ray.org_y, query.ray.org_z);
+          const glm::dvec3 ray_direction(query.ray.dir_x, query.ray.dir_y, query.ray.dir_z);
+          const std::uint32_t facet = filter_state.nearest_back_face;
+          const double touch = kTouchRoundings * scene.rounding() / std::abs(glm::dot(ray_direction, scene.normal(facet)));
+          return scene.crossing_depth(facet, origin, ray_direction) > touch;
+        };
+        const bool slipped = hit ? crossed_a_facet_from_behind() : periodic && exit == Exit::Bottom;
         if (slipped) [[unlikely]] {
           if (slip_retries < kSlipRetries) {
             // The slip may lie before a wrap: the whole run again, from its start moved off the

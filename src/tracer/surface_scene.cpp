@@ -56,7 +56,7 @@ void filter_hits(const RTCFilterFunctionNArguments* args) {
       // the facet just left (or a coplanar neighbour) is crossed at a t that float rounding of
       // the origin shifts by ~1e-7/|d·n|, which is large for grazing rays.
       if (scene->signed_distance(triangle, state.bounce_point) < -kLeakTolerance * scene->scale()) {
-        state.nearest_back_face_t = std::min(state.nearest_back_face_t, t);
+        if (t < state.nearest_back_face_t) state.nearest_back_face_t = t, state.nearest_back_face = triangle;
       }
       args->valid[i] = 0;
       continue;
@@ -309,6 +309,7 @@ void SurfaceScene::prepare_tracing_records(const std::vector<std::vector<std::ui
   double largest_coordinate = 0.0;
   for (const glm::dvec3& p : points_) largest_coordinate = std::max({largest_coordinate, std::abs(p.x), std::abs(p.y), std::abs(p.z)});
   const double rounding = std::sqrt(3.0) * std::ldexp(largest_coordinate, -23);
+  rounding_ = rounding;
   lift_ = 4.0 * rounding;
   near_border_distance_ = kNearBorderRelative * scale_;
 
@@ -374,6 +375,23 @@ SurfaceScene::NeighbourHit SurfaceScene::nearest_concave_neighbour_hit(std::uint
     nearest.u = u, nearest.v = v;
   }
   return nearest;
+}
+
+double SurfaceScene::crossing_depth(std::uint32_t triangle, const glm::dvec3& p, const glm::dvec3& d) const {
+  const TriangleRecord& record = records_[triangle];
+  const double approach = glm::dot(d, record.normal);
+  if (approach == 0.0) return -std::numeric_limits<double>::infinity();
+  const glm::dvec3 crossing = p - (signed_distance(triangle, p) / approach) * d;
+  // Each edge's inward distance: (edge × (crossing − its first corner)) along the winding's
+  // normal, over the edge's length.
+  const glm::dvec3 winding_normal = orientation_ * record.normal;
+  double depth = std::numeric_limits<double>::infinity();
+  for (int k = 0; k < 3; ++k) {
+    const glm::dvec3 corner = record.corner(k), edge = record.corner((k + 1) % 3) - corner;
+    const double length = glm::length(edge);
+    if (length > 0.0) depth = std::min(depth, glm::dot(glm::cross(edge, crossing - corner), winding_normal) / length);
+  }
+  return depth;
 }
 
 SurfaceScene::~SurfaceScene() {

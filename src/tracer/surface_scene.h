@@ -46,7 +46,8 @@ struct RayFilterState {
   glm::dvec3 bounce_point{0.0};  // the point the ray left (scene coordinates), before the back-up
   double back_window = 0.0;      // hits with t < back_window lie behind bounce_point
   std::uint32_t previous_triangle = UINT32_MAX;
-  float nearest_back_face_t = 0.0f;  // nearest back face crossed from behind (leak diagnostics)
+  float nearest_back_face_t = 0.0f;  // nearest back face crossed from behind (leak diagnostics) ...
+  std::uint32_t nearest_back_face = UINT32_MAX;  // ... and its triangle
 };
 
 // Passed to rtcIntersect*; the filter casts the RTCIntersectContext back to this.
@@ -146,6 +147,13 @@ class SurfaceScene {
   };
   NeighbourHit nearest_concave_neighbour_hit(std::uint32_t triangle, const glm::dvec3& p, const glm::dvec3& d) const;
 
+  // How far inside `triangle` the ray p + t·d crosses its plane: the distance, in the plane, from
+  // the crossing to the triangle's border (negative outside it; −infinity for a ray parallel to
+  // the plane).
+  double crossing_depth(std::uint32_t triangle, const glm::dvec3& p, const glm::dvec3& d) const;
+  // The float rounding of a point of the scene (all three coordinates at the largest magnitude).
+  double rounding() const { return rounding_; }
+
   // A bounce query without the intersection filter (the tracer's fast path). Its origin is the
   // bounce point lifted by lift() along the facet normal instead of backed up along the ray:
   // 4× the worst float rounding of a scene coordinate, so the float origin is strictly in front
@@ -199,7 +207,7 @@ class SurfaceScene {
   bool constant_along_y_ = false;
   glm::dvec3 offset_{0.0}, lower_{0.0}, upper_{0.0};
   double start_height_ = 0.0, scale_ = 1.0;
-  double lift_ = 0.0, near_border_distance_ = 0.0;
+  double rounding_ = 0.0, lift_ = 0.0, near_border_distance_ = 0.0;
   double y_overlap_ = 0.0;
   double orientation_ = 1.0;          // −1: the mesh's winding faces down, its normals are flipped
   std::vector<glm::dvec3> points_;    // the float vertices, as doubles (the tile's, then the copies')

@@ -295,6 +295,27 @@ TEST(Watertight, RaysThatSlipPastAVertexAreTracedAgainFromBesideIt) {
   EXPECT_GT(retries, 0u);  // the case arises
 }
 
+// A ray that only touches the surface within rounding, skimming a ridge, crosses the facet beyond
+// it from behind at that facet's border: it is neither a leak nor a slip to trace again. Rays a
+// hair above the horizon (cos θ = 1e-7) over a steep grating skim its rims at their height, one
+// every few wraps wherever they start, so retries from beside them touch again (up to 19 of 1500
+// were counted as leaked when every such crossing was taken for a slip).
+TEST(Watertight, RaysSkimmingTheRimsAreNotLeaks) {
+  EmbreeDevice device;
+  const TracedSample sample(device, geometry::make_microsurface("vgroove:distribution=beckmann,alpha=3,grooves=64"));
+  for (const auto& [cos_theta, name] : {std::pair{1e-7, "1e-7"}, std::pair{1e-6, "1e-6"}}) {
+    for (const double phi_deg : {-41.3, 17.0, 200.0}) {
+      auto settings = settings_at(0.0, 0.0, 1500);
+      const double sin_theta = std::sqrt(1.0 - cos_theta * cos_theta), phi = radians_from_degrees(phi_deg);
+      settings.incident_direction = {sin_theta * std::cos(phi), sin_theta * std::sin(phi), cos_theta};
+      const auto result = sample.trace(settings);
+      SCOPED_TRACE(std::string("cos theta ") + name + " phi " + std::to_string(phi_deg));
+      EXPECT_EQ(result.energy.leaked_rays, 0u);
+      EXPECT_NEAR(result.energy.escaped[0] + result.energy.truncated[0], 1.0, 1e-12);
+    }
+  }
+}
+
 // Generated samples are heightfields by construction and are traced with clear starts
 // (SurfaceScene::clear_start); an imported mesh is not promised to be one and is traced without.
 // The same tile, generated and written out and read back, gives the same result either way.
