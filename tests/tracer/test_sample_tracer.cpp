@@ -240,9 +240,10 @@ TEST(Watertight, RaysAimedAtVerticesOf2DSurfacesNeverLeak) {
 // right at the rim, descending more steeply than the facet beyond it, meets that facet at its edge
 // on the border, just after the wrap. That edge has no neighbour in the scene (border copies are
 // made across valleys only), so a float ray can pass just outside it and, having wrapped, go on
-// under the surface: up to 22 of 8000 rays aimed at the rims and tile corners of a 64-groove tile
-// leaked. The tracer notices where the ray comes out (it falls through or crosses a facet from
-// behind) and traces the run again from beside the ray, from its start before the wrap.
+// under the surface: before session 7, up to 6500 of 8000 rays aimed at the rims and tile corners
+// of a 64-groove tile were counted as leaked, and up to 81 % of their energy fell through. The
+// tracer notices where the ray comes out (it falls through or crosses a facet from behind) and
+// traces the run again from beside the ray, from its start before the wrap.
 TEST(Watertight, RaysCrossingTheWrapPlaneAtARimNeverLeak) {
   EmbreeDevice device;
   for (const std::string spec : {"vgroove:distribution=beckmann,alpha=3,grooves=64", "vgroove:distribution=beckmann,alpha=0.5,grooves=64"}) {
