@@ -192,6 +192,11 @@ void trace_block(const RunContext& run, const Facets& facets, std::uint64_t firs
   const glm::dvec2 period = scene.period();
   const bool periodic = scene.periodic();
   const bool diffuse = target.response == SurfaceResponse::Lambertian;
+  // A point of a periodic tile's ray, moved by whole periods into the tile (the same ray).
+  const auto move_into_tile = [&](glm::dvec3& point) {
+    if (point.x < lower.x || point.x >= upper.x) point.x -= period.x * std::floor((point.x - lower.x) / period.x);
+    if (point.y < lower.y || point.y >= upper.y) point.y -= period.y * std::floor((point.y - lower.y) / period.y);
+  };
 
   RayFilterState filter_state;
   FilterContext filter_context;
@@ -355,10 +360,7 @@ void trace_block(const RunContext& run, const Facets& facets, std::uint64_t firs
       const glm::dvec3 aim(lower.x + entry.x * (upper.x - lower.x), lower.y + entry.y * (upper.y - lower.y), upper.z);
       glm::dvec3& point = start.point;
       point = aim + (common_start ? common_offset : direction * ((scene.start_height() - upper.z) / direction.z));
-      if (periodic) {  // the same ray, moved by whole periods into the tile
-        if (point.x < lower.x || point.x >= upper.x) point.x -= period.x * std::floor((point.x - lower.x) / period.x);
-        if (point.y < lower.y || point.y >= upper.y) point.y -= period.y * std::floor((point.y - lower.y) / period.y);
-      }
+      if (periodic) move_into_tile(point);
       start.t_exit = box_exit(point, direction, start.exit);
       first_queries[i] = make_query(point, direction, 0.0, start.t_exit, start.exit);
     }
@@ -514,10 +516,7 @@ void trace_block(const RunContext& run, const Facets& facets, std::uint64_t firs
             const glm::dvec3 off_facet =
                 previous_triangle == UINT32_MAX ? glm::dvec3(0.0) : scene.normal(previous_triangle);
             point = run_start.point + slip_retry_offset(direction, off_facet, slip_retries) * scene.lift();
-            if (previous_triangle == UINT32_MAX && periodic) {  // the ray's start: back into the tile
-              point.x -= period.x * std::floor((point.x - lower.x) / period.x);
-              point.y -= period.y * std::floor((point.y - lower.y) / period.y);
-            }
+            if (previous_triangle == UINT32_MAX && periodic) move_into_tile(point);  // the ray's start
             wraps = run_start.wraps;
             near_border = previous_triangle != UINT32_MAX;
             clear_radius = 0.0;

@@ -309,7 +309,6 @@ void SurfaceScene::prepare_tracing_records(const std::vector<std::vector<std::ui
   double largest_coordinate = 0.0;
   for (const glm::dvec3& p : points_) largest_coordinate = std::max({largest_coordinate, std::abs(p.x), std::abs(p.y), std::abs(p.z)});
   const double rounding = std::sqrt(3.0) * std::ldexp(largest_coordinate, -23);
-  rounding_ = rounding;
   lift_ = 4.0 * rounding;
   near_border_distance_ = kNearBorderRelative * scale_;
 

@@ -152,7 +152,7 @@ class SurfaceScene {
   // the plane).
   double crossing_depth(std::uint32_t triangle, const glm::dvec3& p, const glm::dvec3& d) const;
   // The float rounding of a point of the scene (all three coordinates at the largest magnitude).
-  double rounding() const { return rounding_; }
+  double rounding() const { return 0.25 * lift_; }  // (the lift is 4 roundings, exactly)
 
   // A bounce query without the intersection filter (the tracer's fast path). Its origin is the
   // bounce point lifted by lift() along the facet normal instead of backed up along the ray:
@@ -207,7 +207,7 @@ class SurfaceScene {
   bool constant_along_y_ = false;
   glm::dvec3 offset_{0.0}, lower_{0.0}, upper_{0.0};
   double start_height_ = 0.0, scale_ = 1.0;
-  double rounding_ = 0.0, lift_ = 0.0, near_border_distance_ = 0.0;
+  double lift_ = 0.0, near_border_distance_ = 0.0;
   double y_overlap_ = 0.0;
   double orientation_ = 1.0;          // −1: the mesh's winding faces down, its normals are flipped
   std::vector<glm::dvec3> points_;    // the float vertices, as doubles (the tile's, then the copies')
