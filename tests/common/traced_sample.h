@@ -1,8 +1,11 @@
 #pragma once
-// A sample ready to trace in a test: its Embree device, the microsurface of a SPEC, the scene.
+// A sample ready to trace in a test: its Embree device, the microsurface of a SPEC, the scene; and
+// rays aimed at a point of it.
 #include "geometry/microsurface.h"
 #include "tracer/embree_device.h"
 #include "tracer/sample_tracer.h"
+
+#include <glm/glm.hpp>
 
 #include <string>
 
@@ -15,5 +18,14 @@ struct TracedSampleFixture {
   explicit TracedSampleFixture(const std::string& spec)
       : surface(geometry::make_microsurface(spec)), sample(device, surface) {}
 };
+
+// The entry point (TraceSettings::entry_point) of a ray going `towards_surface` (scene frame) through
+// the point `aim` (scene coordinates) of a periodic tile: where it crosses the tile's top.
+inline glm::dvec2 entry_towards(const tracer::SurfaceScene& scene, const glm::dvec3& aim,
+                                const glm::dvec3& towards_surface) {
+  const glm::dvec3 top = aim + towards_surface * ((scene.upper().z - aim.z) / towards_surface.z);
+  const glm::dvec2 unit = (glm::dvec2(top) - glm::dvec2(scene.lower())) / scene.period();
+  return unit - glm::floor(unit);
+}
 
 }  // namespace gonio::testing

@@ -83,10 +83,7 @@ TraceResult trace_at_edges(const TraceTarget& target, Directions directions, std
       const double distance = scene.lift() * std::pow(1e4, offset_draw) * (mode < 0.625 ? 1.0 : -1.0);
       aim += distance * glm::normalize(centroid - aim);
     }
-    const glm::dvec3& d = towards_surface_scene;
-    const glm::dvec3 top = aim + d * ((scene.upper().z - aim.z) / d.z);  // where it crosses the tile's top
-    const glm::dvec2 unit = (glm::dvec2(top) - glm::dvec2(scene.lower())) / scene.period();
-    return unit - glm::floor(unit);
+    return gonio::testing::entry_towards(scene, aim, towards_surface_scene);
   };
   return trace(target, settings);
 }

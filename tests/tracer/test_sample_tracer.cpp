@@ -1,6 +1,7 @@
 // Every kind of generated sample through the tracer: energy conservation with perfect mirrors,
 // the groove-axis rotation, the V-cavity's per-ray cavities, Fresnel of gold on a flat sample,
 // clear starts for generated samples only.
+#include "common/traced_sample.h"
 #include "core/conventions.h"
 #include "geometry/mesh_io.h"
 #include "geometry/vcavity.h"
@@ -281,10 +282,7 @@ TEST(Watertight, RaysThatSlipPastAVertexAreTracedAgainFromBesideIt) {
       const glm::dvec3 down = -settings.incident_direction;
       settings.entry_point = [&](std::uint64_t, RayRandomStream& random) {  // aimed at a random vertex
         const auto triangle = static_cast<std::uint32_t>(random.uniform() * scene.triangle_count());
-        const glm::dvec3 vertex = scene.point_on_triangle(triangle, 0.0, 0.0);
-        const glm::dvec3 top = vertex + down * ((scene.upper().z - vertex.z) / down.z);
-        const glm::dvec2 unit = (glm::dvec2(top) - glm::dvec2(scene.lower())) / scene.period();
-        return unit - glm::floor(unit);
+        return gonio::testing::entry_towards(scene, scene.point_on_triangle(triangle, 0.0, 0.0), down);
       };
       const auto result = sample.trace(settings);
       SCOPED_TRACE("theta " + std::to_string(theta) + " phi " + std::to_string(phi));
