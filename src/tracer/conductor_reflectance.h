@@ -11,9 +11,9 @@
 // each numerator written as a sum of squares ((a − cosθ)² + b² for Rs) and a² or b² from the
 // product a²b² = n²k² where the difference would cancel, so nothing cancels. Two square roots and
 // two divisions, ~5x cheaper than the complex form; it agrees with optics::fresnel_conductor to
-// ~4e-15 absolute (tests/tracer/test_conductor_reflectance.cpp). A lossless index below 1 (total
-// internal reflection, whose critical angle the compensated complex form resolves better) goes
-// to optics::fresnel_conductor.
+// ~4e-15 absolute (tests/tracer/test_conductor_reflectance.cpp). An index with k < 0.01 and
+// n < 1.01 (n ≈ 1, and total internal reflection below it, whose critical angle the compensated
+// complex form resolves better) goes to optics::fresnel_conductor.
 //
 // The batch form is written without branches so that the compiler evaluates several bounces per
 // instruction (square roots and divisions are the cost); every lane does the scalar form's
