@@ -133,6 +133,10 @@ std::optional<Refusal> Instrument::update_settings(const InstrumentSettings& req
   if (!(next.wavelength_nm >= wl_min && next.wavelength_nm <= wl_max))
     return bad_value(fmt::format("wavelength {} nm is outside the material's table [{}, {}] nm", next.wavelength_nm, wl_min, wl_max));
   if (next.rays_per_exposure == 0) return bad_value("rays_per_exposure must be > 0");
+  if (next.rays_per_exposure > config_.max_rays_per_exposure)
+    return bad_value(fmt::format("rays_per_exposure {} exceeds the profile's max_rays_per_exposure {} (the escaping rays "
+                                 "of an exposure are kept in memory); take several exposures with other seeds",
+                                 next.rays_per_exposure, config_.max_rays_per_exposure));
   if (!(next.aperture_half_angle_deg > 0.0 && next.aperture_half_angle_deg <= 10.0))
     return bad_value(fmt::format("detector aperture {}° is outside (0, 10]", next.aperture_half_angle_deg));
   if (next.hemisphere_theta_bins < 1 || next.hemisphere_theta_bins > tally::max_theta_bins)
@@ -218,7 +222,10 @@ std::optional<Refusal> Instrument::command(std::uint16_t code) {
       for (Axis& axis : axes_) axis.stop(now);
       if (homing_) spdlog::info("instrument: homing aborted by STOP");
       homing_ = false;
-      if (measuring_) measurement_cancelled_ = true;
+      if (measuring_) {
+        measurement_cancelled_ = true;
+        cancel_measurement_ = true;  // the tracer stops at its next block
+      }
       spdlog::info("instrument: STOP");
       break;
     case Command::reset_alarm:
@@ -238,6 +245,8 @@ std::optional<Refusal> Instrument::command(std::uint16_t code) {
       pending.phi_bins = settings_.hemisphere_phi_bins;
       measuring_ = true;
       measurement_cancelled_ = false;
+      cancel_measurement_ = false;
+      pending.request.cancel = &cancel_measurement_;
       result_valid_ = false;
       tally_.reset();
       pending_injected_failure_ = injected_failures_ > 0;
@@ -320,7 +329,7 @@ void Instrument::worker_loop() {
     lock.lock();
     measuring_ = false;
     if (measurement_cancelled_) {
-      spdlog::info("instrument: measurement result discarded (STOP)");
+      spdlog::info("instrument: measurement {} by STOP", result ? "result discarded" : "cancelled");
     } else if (result) {
       result_ = *result;
       result_seed_ = static_cast<std::uint32_t>(request.seed);

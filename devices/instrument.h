@@ -8,6 +8,7 @@
 #include "devices/registers.h"
 
 #include <array>
+#include <atomic>
 #include <chrono>
 #include <condition_variable>
 #include <memory>
@@ -81,7 +82,7 @@ class Instrument {
 
   InstrumentSettings settings() const;
   // Validates every field of `next` (targets against limits and the horizon, wavelength against
-  // the backend's range, rays > 0, aperture in (0, 10], time scale ≥ 0, the hemisphere grid within
+  // the backend's range, rays in [1, max_rays_per_exposure], aperture in (0, 10], time scale ≥ 0, the hemisphere grid within
   // tally::max_theta_bins × max_phi_bins and max_cells) and applies all of them,
   // or none: the first violation is returned (and its alarm raised).
   std::optional<Refusal> update_settings(const InstrumentSettings& next);
@@ -125,6 +126,7 @@ class Instrument {
   mutable bool homed_ = false;
   bool measuring_ = false;
   bool measurement_cancelled_ = false;
+  std::atomic<bool> cancel_measurement_{false};  // the running backend's MeasurementRequest::cancel
   bool result_valid_ = false;
   MeasurementResult result_{0.0, 0.0, 0.0};
   std::uint32_t measurement_count_ = 0;

@@ -150,6 +150,12 @@ InstrumentConfig load_instrument_config(const std::filesystem::path& file) {
     config.aperture_half_angle_deg = r.number("aperture_half_angle_deg", config.aperture_half_angle_deg, 1e-6, 10.0);
     config.rays_per_exposure = static_cast<std::uint32_t>(r.integer("rays_per_exposure", config.rays_per_exposure, 1, 0xffffffffLL));
     config.seed = static_cast<std::uint32_t>(r.integer("seed", config.seed, 0, 0xffffffffLL));
+    config.max_rays_per_exposure = static_cast<std::uint32_t>(
+        r.integer("max_rays_per_exposure", config.max_rays_per_exposure, 1, 0xffffffffLL));
+    if (config.rays_per_exposure > config.max_rays_per_exposure)
+      throw std::runtime_error(fmt::format("{}:{}: detector.rays_per_exposure: {} exceeds max_rays_per_exposure {}", name,
+                                           t->source().begin.line, config.rays_per_exposure,
+                                           config.max_rays_per_exposure));
     r.reject_unknown_keys();
   }
   if (const toml::table* t = top.table("beam")) {

@@ -39,6 +39,9 @@ struct InstrumentConfig {
   double aperture_half_angle_deg = 2.0;
   std::uint32_t rays_per_exposure = 100000;
   std::uint32_t seed = 1;
+  // The most rays one exposure may trace: the escaping rays of a light position are kept (about
+  // 25 bytes each) so that later detector positions read them without tracing again.
+  std::uint32_t max_rays_per_exposure = 10'000'000;
   // The light source's beam. Divergence: half-angle of the cone of directions around ωi (0:
   // collimated). Spot: diameter on the sample in mm; the tracer's sample units are mm (a mesh's
   // coordinates are read as millimetres), so it reaches measurement::Beam::spot_diameter as is;

@@ -2,6 +2,7 @@
 // What the instrument's detector does on MEASURE: the one seam between the Modbus instrument and
 // the physics. The real backend (ray tracing the configured sample and applying the instrument
 // equation, src/tracer + src/measurement) is plugged in by `gonio serve`; tests use doubles.
+#include <atomic>
 #include <cmath>
 #include <cstdint>
 #include <functional>
@@ -22,6 +23,8 @@ struct MeasurementRequest {
   double wavelength_nm, aperture_half_angle_deg;
   std::uint32_t rays;
   std::uint64_t seed;
+  // Set by STOP while the measurement runs: a backend that can stop early checks it and throws.
+  const std::atomic<bool>* cancel = nullptr;
 };
 
 struct MeasurementResult {
@@ -69,7 +72,8 @@ class MeasurementBackend {
  public:
   virtual ~MeasurementBackend() = default;
   // May take seconds; called from the instrument's measurement worker, one call at a time.
-  // Throws (any std::exception) when the measurement fails: the instrument raises alarm 4.
+  // Throws (any std::exception) when the measurement fails: the instrument raises alarm 4
+  // (unless the request was cancelled: then nothing is raised and the result is discarded).
   virtual MeasurementResult measure(const MeasurementRequest& request) = 0;
   // MEASURE_HEMISPHERE: the light, sample and wavelength of `request` (its detector angles and
   // aperture are not used), tallied over theta_bins × phi_bins. Same threading and failure rules

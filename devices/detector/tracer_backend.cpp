@@ -41,6 +41,7 @@ const measurement::LightPositionTrace& TracerBackend::trace_for(const Measuremen
   settings.aperture_half_angle_deg = request.aperture_half_angle_deg;
   settings.rays = request.rays;
   settings.seed = request.seed;
+  settings.cancel = request.cancel;
   if (material_) {
     settings.eta = {material_->index_at(request.wavelength_nm)};
     settings.wavelengths_nm = {request.wavelength_nm};

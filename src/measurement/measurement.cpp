@@ -232,6 +232,7 @@ LightPositionTrace trace_light_position(const tracer::TracedSample& sample, cons
     trace_settings.max_bounces = settings.max_bounces;
     trace_settings.eta = settings.eta;
     trace_settings.tally_bounce_energy = false;
+    trace_settings.cancel = settings.cancel;
     const std::uint32_t scramble = static_cast<std::uint32_t>(trace_settings.seed);
     // The Sobol index of each ray: its own, or the spatial order's on a large mesh.
     std::shared_ptr<const std::vector<OrderedSobolPoint>> ordered;

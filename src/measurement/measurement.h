@@ -30,6 +30,7 @@
 #include "measurement/detector_tally.h"
 #include "tracer/sample_tracer.h"
 
+#include <atomic>
 #include <complex>
 #include <cstdint>
 #include <string>
@@ -75,6 +76,7 @@ struct MeasurementSettings {
   // 131k-triangle meshes). false: in index order, kept to test that.
   bool sobol_spatial_order = true;
   int replicates = kDefaultReplicates;
+  const std::atomic<bool>* cancel = nullptr;  // tracer::TraceSettings::cancel, for every replicate
 };
 
 // The random stream (core/random.h) of a divergent beam's directions under Sampling::Random.

@@ -694,6 +694,7 @@ TraceResult run_blocks(const TraceTarget& target, const TraceSettings& settings,
   arena.execute([&] {
     tbb::parallel_for(tbb::blocked_range<std::size_t>(0, blocks, 1), [&](const tbb::blocked_range<std::size_t>& range) {
       for (std::size_t block = range.begin(); block < range.end(); ++block) {
+        if (settings.cancel && settings.cancel->load(std::memory_order_relaxed)) return;
         const std::uint64_t first = block * settings.block_size;
         const std::uint64_t end = std::min<std::uint64_t>(settings.rays, first + settings.block_size);
         trace_block(run, facets, first, end, block_tallies[block],
@@ -702,6 +703,7 @@ TraceResult run_blocks(const TraceTarget& target, const TraceSettings& settings,
     });
   });
   result.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  if (settings.cancel && settings.cancel->load()) throw TraceCancelled();
 
   // Sum in block order (not a parallel reduction): the same floating-point sum for any thread count.
   EnergyTally total(wavelengths);

@@ -18,11 +18,13 @@
 
 #include <glm/glm.hpp>
 
+#include <atomic>
 #include <complex>
 #include <cstdint>
 #include <functional>
 #include <memory>
 #include <span>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
@@ -102,6 +104,14 @@ struct TraceSettings {
   std::function<glm::dvec3(std::uint64_t ray, RayRandomStream& random)> incident_direction_per_ray;
   bool tally_bounce_energy = true;  // per-bounce-count escaped energy
   EscapeSinkFactory escape_sink;    // optional
+  // Optional: once it reads true, blocks not yet started are skipped and trace() throws
+  // TraceCancelled (a STOP on the instrument; checked once per block of block_size rays).
+  const std::atomic<bool>* cancel = nullptr;
+};
+
+// What trace() throws when TraceSettings::cancel was set during the trace.
+struct TraceCancelled : std::runtime_error {
+  TraceCancelled() : std::runtime_error("trace cancelled") {}
 };
 
 // The default entry points (TraceSettings::entry_point unset): ray r < x·y lies in stratum

@@ -1,10 +1,16 @@
 // The instrument's real detector: the tracer behind the MeasurementBackend seam.
 #include "devices/detector/tracer_backend.h"
+#include "devices/modbus_client.h"
+#include "test_doubles.h"
 
 #include <gtest/gtest.h>
 
+#include <cstdio>
+#include <thread>
+
 using namespace gonio;
 using namespace gonio::devices;
+using namespace std::chrono_literals;
 
 namespace {
 MeasurementRequest request_at(double light_theta, double light_phi, double detector_theta, double detector_phi,
@@ -122,4 +128,49 @@ TEST(TracerBackend, BeamProfileReachesTheMeasurementSettings) {
   backend.measure_hemisphere(request_at(20, 0, 40, 180), 3, 3);
   EXPECT_EQ(backend.last_settings().beam.divergence_half_angle_deg, 0.75);
   EXPECT_EQ(backend.last_settings().beam.theta_i_deg, 20.0);
+}
+
+// STOP cancels a running exposure: the tracer checks the instrument's cancel flag once per block
+// of rays, so the instrument is idle again within milliseconds, not after the whole trace.
+TEST(TracerBackend, StopCancelsARunningMeasurementWithinMilliseconds) {
+  InstrumentConfig config = devices::testing::test_config(0.0);
+  config.sample_spec = "vgroove:distribution=beckmann,alpha=0.3";
+  config.material = "Au";
+  devices::testing::RunningServer s(config, devices::testing::loopback_options(), tracer_backend_factory());
+  InstrumentClient client(s.endpoint());
+  client.home(2s);
+  client.move_to({30, 0, 40, 180, 0}, 2s);
+  client.write_u32(holding::rays_per_exposure, config.max_rays_per_exposure);  // seconds of tracing
+  client.command(Command::measure);
+  std::this_thread::sleep_for(300ms);
+  ASSERT_TRUE(client.read_status().measuring()) << "the exposure ended before STOP: give it more rays";
+  const auto stop_sent = std::chrono::steady_clock::now();
+  client.stop();
+  InstrumentStatus st = client.read_status();
+  while (st.measuring() && std::chrono::steady_clock::now() - stop_sent < 10s) st = client.read_status();
+  const auto latency = std::chrono::steady_clock::now() - stop_sent;
+  std::printf("STOP to idle: %.1f ms\n", std::chrono::duration<double, std::milli>(latency).count());
+  EXPECT_LT(latency, 200ms);  // 100 ms is the requirement; the margin is for a loaded machine
+  EXPECT_FALSE(st.result_valid());
+  EXPECT_EQ(st.alarm, AlarmCode::none) << "a cancelled exposure is not a failure";
+  EXPECT_EQ(st.measurement_count, 0u);
+  // The instrument measures again as usual afterwards.
+  client.write_u32(holding::rays_per_exposure, 20000);
+  EXPECT_EQ(client.measure(10s).measurement_count, 1u);
+}
+
+TEST(TracerBackend, RaysPerExposureAboveTheProfilesLimitAreRefused) {
+  InstrumentConfig config = devices::testing::test_config(0.0);
+  config.max_rays_per_exposure = 1'000'000;
+  devices::testing::RunningServer s(config, devices::testing::loopback_options(), devices::testing::lambertian_factory());
+  InstrumentClient client(s.endpoint());
+  client.write_u32(holding::rays_per_exposure, 1'000'000);
+  try {
+    client.write_u32(holding::rays_per_exposure, 1'000'001);
+    FAIL() << "accepted";
+  } catch (const ModbusError& e) {
+    EXPECT_EQ(e.exception_code(), 3);
+    EXPECT_NE(std::string(e.what()).find("holding register 12-13 (rays_per_exposure)"), std::string::npos) << e.what();
+  }
+  EXPECT_EQ(client.read_u32(holding::rays_per_exposure), 1'000'000u);
 }
