@@ -3,7 +3,7 @@
 #include <arpa/inet.h>
 #include <fcntl.h>
 #include <netinet/in.h>
-#include <sys/select.h>
+#include <poll.h>
 #include <sys/socket.h>
 #include <unistd.h>
 
@@ -32,6 +32,51 @@ std::string peer_name(int fd) {
   return fmt::format("{}:{}", text, ntohs(addr.sin_port));
 }
 
+// The Modbus CRC-16 (polynomial 0xA001 reflected, initial 0xFFFF), as it stands on the line:
+// low byte first, so be16() of the two trailing bytes reads it byte-swapped; swap it back.
+std::uint16_t modbus_crc16(const std::uint8_t* bytes, int length) {
+  std::uint16_t crc = 0xFFFF;
+  for (int i = 0; i < length; ++i) {
+    crc ^= bytes[i];
+    for (int bit = 0; bit < 8; ++bit) crc = (crc & 1) ? static_cast<std::uint16_t>((crc >> 1) ^ 0xA001) : crc >> 1;
+  }
+  return static_cast<std::uint16_t>((crc << 8) | (crc >> 8));
+}
+
+// Function codes whose request length libmodbus 3.1.6 derives itself (modbus_receive frames
+// them); for every other code it reads only four bytes.
+bool rtu_length_is_known(std::uint8_t function) {
+  switch (function) {
+    case 0x01: case 0x02: case 0x03: case 0x04: case 0x05: case 0x06:
+    case 0x0F: case 0x10: case 0x11: case 0x16: case 0x17: return true;
+    default: return false;
+  }
+}
+
+// Appends bytes from the serial line to `frame` (holding `length`) until the line stays silent
+// for kRtuSilence or `capacity` is reached; returns the new length.
+int read_rest_of_rtu_frame(int fd, std::uint8_t* frame, int length, int capacity) {
+  constexpr int kRtuSilenceMs = 20;  // far above 3.5 characters at 9600 baud (4 ms)
+  while (length < capacity) {
+    pollfd p{fd, POLLIN, 0};
+    if (::poll(&p, 1, kRtuSilenceMs) <= 0) break;
+    const ssize_t n = ::read(fd, frame + length, static_cast<std::size_t>(capacity - length));
+    if (n <= 0) break;
+    length += static_cast<int>(n);
+  }
+  return length;
+}
+
+// Whether the request whose PDU starts at `pdu` is an FC06/FC10 write touching the fault
+// registers (`pdu_length` bounds what may be read: the frame has not been validated yet).
+bool writes_fault_registers(const std::uint8_t* pdu, int pdu_length) {
+  if (pdu_length < 5) return false;  // function, address and a value or count
+  const int function = pdu[0], address = be16(pdu + 1);
+  const int count = function == MODBUS_FC_WRITE_SINGLE_REGISTER ? 1 : be16(pdu + 3);
+  if (function != MODBUS_FC_WRITE_SINGLE_REGISTER && function != MODBUS_FC_WRITE_MULTIPLE_REGISTERS) return false;
+  return address + count > holding::fault_first && address < holding::table_size;
+}
+
 }  // namespace
 
 ServerOptions ServerOptions::from_config(const InstrumentConfig& config) {
@@ -49,7 +94,7 @@ ModbusServer::ModbusServer(const InstrumentConfig& config, const MeasurementBack
                            ServerOptions options)
     : options_(std::move(options)),
       instrument_(std::make_unique<Instrument>(config, backend_factory(config))),
-      bank_(*instrument_) {
+      bank_(*instrument_, options_.fault_injection) {
   server_id_ = fmt::format("{} (gonio {}), backend {}", config.name, GONIO_VERSION, instrument_->backend_name());
   if (server_id_.size() > 240) server_id_.resize(240);  // the byte count is one byte
   if (pipe2(wake_pipe_, O_CLOEXEC | O_NONBLOCK) != 0) throw std::runtime_error("modbus server: pipe2 failed");
@@ -121,14 +166,10 @@ void ModbusServer::stop() {
 
 void ModbusServer::run() {
   while (!stop_requested_) {
-    fd_set readable;
-    FD_ZERO(&readable);
-    int max_fd = wake_pipe_[0];
-    FD_SET(wake_pipe_[0], &readable);
-    if (listen_fd_ >= 0) {
-      FD_SET(listen_fd_, &readable);
-      max_fd = std::max(max_fd, listen_fd_);
-    }
+    // poll(), not select(): a descriptor number past FD_SETSIZE must not corrupt memory.
+    std::vector<pollfd> watched{{wake_pipe_[0], POLLIN, 0}};
+    if (listen_fd_ >= 0) watched.push_back({listen_fd_, POLLIN, 0});
+    std::vector<Connection*> watched_connections;
     auto now = clock::now();
     auto wake_at = now + std::chrono::milliseconds(100);  // housekeeping tick
     for (auto& c : connections_) {
@@ -136,33 +177,34 @@ void ModbusServer::run() {
         wake_at = std::min(wake_at, c->deferred_until);
         continue;  // one request at a time per connection: hold its later bytes
       }
-      FD_SET(c->fd, &readable);
-      max_fd = std::max(max_fd, c->fd);
+      if (c->peer_closed) continue;
+      watched.push_back({c->fd, POLLIN, 0});
+      watched_connections.push_back(c.get());
     }
-    const auto wait_us = std::chrono::duration_cast<std::chrono::microseconds>(std::max(wake_at - now, clock::duration::zero()));
-    timeval timeout{static_cast<time_t>(wait_us.count() / 1'000'000), static_cast<suseconds_t>(wait_us.count() % 1'000'000)};
-    const int ready = select(max_fd + 1, &readable, nullptr, nullptr, &timeout);
+    const auto wait = std::chrono::ceil<std::chrono::milliseconds>(std::max(wake_at - now, clock::duration::zero()));
+    const int ready = ::poll(watched.data(), watched.size(), static_cast<int>(wait.count()));
     if (ready < 0) {
       if (errno == EINTR) continue;
-      spdlog::error("modbus server: select: {}", std::strerror(errno));
+      spdlog::error("modbus server: poll: {}", std::strerror(errno));
       break;
     }
-    if (FD_ISSET(wake_pipe_[0], &readable)) {
+    if (watched[0].revents & POLLIN) {
       char drain[64];
       while (::read(wake_pipe_[0], drain, sizeof drain) > 0) {
       }
     }
     if (stop_requested_) break;
-    if (listen_fd_ >= 0 && FD_ISSET(listen_fd_, &readable)) accept_connection();
-    const std::size_t existing = connections_.size();
-    for (std::size_t i = 0; i < existing; ++i) {
-      Connection& c = *connections_[i];
-      if (c.closed || !c.deferred_frame.empty() || !FD_ISSET(c.fd, &readable)) continue;
+    const std::size_t first_connection = listen_fd_ >= 0 ? 2 : 1;
+    for (std::size_t i = 0; i < watched_connections.size(); ++i) {
+      Connection& c = *watched_connections[i];
+      if (c.closed || !(watched[first_connection + i].revents & (POLLIN | POLLHUP | POLLERR))) continue;
       if (tcp())
         read_connection(c);
       else
         serve_rtu_frame(c);
     }
+    // New connections after the reads: an eviction never closes a connection whose bytes are in.
+    if (listen_fd_ >= 0 && (watched[1].revents & POLLIN)) accept_connection();
     now = clock::now();
     for (auto& c : connections_) {
       if (c->closed) continue;
@@ -177,6 +219,10 @@ void ModbusServer::run() {
       if (!c->buffer.empty() && now - c->partial_since > std::chrono::duration<double>(options_.partial_frame_timeout_s)) {
         ++stats_.expired_connections;
         close_connection(*c, fmt::format("incomplete frame for more than {} s", options_.partial_frame_timeout_s));
+      } else if (!c->sent_a_request &&
+                 now - c->accepted_at > std::chrono::duration<double>(options_.first_request_timeout_s)) {
+        ++stats_.expired_connections;
+        close_connection(*c, fmt::format("no complete request within {} s of connecting", options_.first_request_timeout_s));
       } else if (options_.idle_timeout_s > 0 && now - c->last_activity > std::chrono::duration<double>(options_.idle_timeout_s)) {
         ++stats_.expired_connections;
         close_connection(*c, fmt::format("silent for more than {} s", options_.idle_timeout_s));
@@ -192,20 +238,48 @@ void ModbusServer::accept_connection() {
   const int fd = accept4(listen_fd_, nullptr, nullptr, SOCK_NONBLOCK | SOCK_CLOEXEC);
   if (fd < 0) return;
   const std::string peer = peer_name(fd);
-  const auto open = std::count_if(connections_.begin(), connections_.end(), [](const auto& c) { return !c->closed; });
+  const auto now = clock::now();
+  auto open = std::count_if(connections_.begin(), connections_.end(), [](const auto& c) { return !c->closed; });
   if (open >= options_.max_connections) {
-    ++stats_.refused_connections;
-    spdlog::warn("modbus server: refused connection from {}: limit of {} connections reached", peer, options_.max_connections);
-    ::close(fd);
-    return;
+    Connection* victim = eviction_candidate(now);
+    if (!victim) {
+      ++stats_.refused_connections;
+      spdlog::warn("modbus server: refused connection from {}: limit of {} connections reached, all of them active",
+                   peer, options_.max_connections);
+      ::close(fd);
+      return;
+    }
+    ++stats_.evicted_connections;
+    close_connection(*victim, victim->sent_a_request
+                                  ? fmt::format("evicted for {}: idle for {:.1f} s with the table full", peer,
+                                                std::chrono::duration<double>(now - victim->last_activity).count())
+                                  : fmt::format("evicted for {}: no complete request since it connected", peer));
+    --open;
   }
   ++stats_.accepted_connections;
   auto connection = std::make_unique<Connection>();
   connection->fd = fd;
   connection->peer = peer;
-  connection->last_activity = clock::now();
+  connection->accepted_at = connection->last_activity = now;
   spdlog::info("modbus server: connection from {} ({} of {})", peer, open + 1, options_.max_connections);
   connections_.push_back(std::move(connection));
+}
+
+ModbusServer::Connection* ModbusServer::eviction_candidate(clock::time_point now) {
+  Connection* never_sent = nullptr;
+  Connection* longest_idle = nullptr;
+  for (auto& c : connections_) {
+    if (c->closed || !c->deferred_frame.empty()) continue;  // a held-back request still has to run
+    if (!c->sent_a_request) {
+      if (!never_sent || c->accepted_at < never_sent->accepted_at) never_sent = c.get();
+    } else if (!longest_idle || c->last_activity < longest_idle->last_activity) {
+      longest_idle = c.get();
+    }
+  }
+  if (never_sent) return never_sent;
+  if (longest_idle && now - longest_idle->last_activity >= std::chrono::duration<double>(options_.evict_idle_after_s))
+    return longest_idle;
+  return nullptr;
 }
 
 void ModbusServer::close_connection(Connection& connection, const std::string& why) {
@@ -217,19 +291,30 @@ void ModbusServer::close_connection(Connection& connection, const std::string& w
 
 void ModbusServer::read_connection(Connection& c) {
   std::uint8_t chunk[1024];
-  for (;;) {
+  std::string closed_because = "closed by the peer";
+  while (!c.peer_closed) {
     const ssize_t n = ::recv(c.fd, chunk, sizeof chunk, 0);
-    if (n == 0) return close_connection(c, "closed by the peer");
-    if (n < 0) {
-      if (errno == EAGAIN || errno == EWOULDBLOCK) break;
-      if (errno == EINTR) continue;
-      return close_connection(c, std::strerror(errno));
+    if (n < 0 && (errno == EAGAIN || errno == EWOULDBLOCK)) break;
+    if (n < 0 && errno == EINTR) continue;
+    if (n <= 0) {  // EOF or a reset: what arrived before it is still executed
+      if (n < 0) closed_because = std::strerror(errno);
+      c.peer_closed = true;
+      break;
     }
     if (c.buffer.empty()) c.partial_since = clock::now();
     c.last_activity = clock::now();
     c.buffer.insert(c.buffer.end(), chunk, chunk + n);
     if (c.buffer.size() > 4 * kMaxAdu) break;  // the rest waits for the next round
   }
+  execute_buffered_frames(c);
+  if (c.closed || !c.deferred_frame.empty()) return;  // a held-back request runs first
+  if (c.peer_closed)
+    close_connection(c, c.buffer.empty() ? closed_because : closed_because + ", in the middle of a frame");
+  else if (!c.can_reply)
+    close_connection(c, "the peer no longer takes answers");
+}
+
+void ModbusServer::execute_buffered_frames(Connection& c) {
   // Whole MBAP frames: protocol id 0, length = unit id + PDU (2 .. 254 bytes).
   std::size_t offset = 0;
   while (!c.closed && c.deferred_frame.empty() && c.buffer.size() - offset >= kMbapLength) {
@@ -241,6 +326,7 @@ void ModbusServer::read_connection(Connection& c) {
     }
     const std::size_t size = 6 + static_cast<std::size_t>(length);
     if (c.buffer.size() - offset < size) break;
+    c.sent_a_request = true;
     dispatch(c, frame, static_cast<int>(size));
     offset += size;
   }
@@ -251,9 +337,22 @@ void ModbusServer::read_connection(Connection& c) {
 
 void ModbusServer::serve_rtu_frame(Connection& c) {
   std::uint8_t frame[MODBUS_RTU_MAX_ADU_LENGTH];
-  const int length = modbus_receive(ctx_, frame);
+  int length = modbus_receive(ctx_, frame);
   c.last_activity = clock::now();
   if (length == 0) return;  // addressed to another unit: libmodbus ignores it
+  if (length < 0 && errno == EMBBADCRC && !rtu_length_is_known(frame[1])) {
+    // libmodbus frames a request by its function code and reads just the unit, function and two
+    // "CRC" bytes of one it does not know (08, 14, 2B, ...). Take the rest of the frame up to the
+    // line's silence: if the CRC of the whole holds, it is a well-formed request (exception 01).
+    length = read_rest_of_rtu_frame(modbus_get_socket(ctx_), frame, 4, sizeof frame);
+    if (length >= 4 && modbus_crc16(frame, length - 2) == be16(frame + length - 2)) {
+      if (frame[0] == options_.unit_id || frame[0] == 0) dispatch(c, frame, length);
+      return;
+    }
+    ++stats_.malformed_frames;
+    spdlog::warn("modbus server: RTU frame of {} bytes dropped: its CRC does not match", length);
+    return;
+  }
   if (length < 0) {
     ++stats_.malformed_frames;
     spdlog::warn("modbus server: RTU frame dropped: {}", modbus_strerror(errno));
@@ -264,6 +363,11 @@ void ModbusServer::serve_rtu_frame(Connection& c) {
 }
 
 void ModbusServer::dispatch(Connection& c, const std::uint8_t* frame, int length) {
+  // A write to the fault registers themselves is never dropped, delayed or refused by them, so a
+  // client can always clear what it set.
+  const int header = modbus_get_header_length(ctx_);
+  if (!bank_.fault_injection() || writes_fault_registers(frame + header, length - header - (tcp() ? 0 : 2)))
+    return handle_request(c, frame, length);
   ReplyFaults& faults = bank_.faults();
   if (faults.drop_next_requests > 0) {
     --faults.drop_next_requests;
@@ -287,32 +391,56 @@ void ModbusServer::dispatch(Connection& c, const std::uint8_t* frame, int length
 
 bool ModbusServer::reply_exception(Connection& c, const std::uint8_t* frame, ModbusException code, const std::string& why) {
   ++stats_.exceptions;
-  spdlog::info("modbus server: {} <- exception {:02X} ({}): {}", c.peer, static_cast<int>(code),
-               exception_text(static_cast<int>(code)), why);
-  modbus_set_socket(ctx_, c.fd);
-  if (modbus_reply_exception(ctx_, frame, static_cast<unsigned>(code)) < 0) {
-    if (tcp()) close_connection(c, fmt::format("send failed: {}", modbus_strerror(errno)));
+  const int function = frame[modbus_get_header_length(ctx_)];
+  spdlog::info("modbus server: {} <- exception {:02X} ({}) to function {:02X}: {}", c.peer, static_cast<int>(code),
+               exception_text(static_cast<int>(code)), function, why);
+  // The exception's function byte is the request's with its top bit set; a request whose code
+  // already has it (0x80-0xFF, reserved for exception responses) is echoed unchanged.
+  return send_pdu(c, frame, {static_cast<std::uint8_t>(function | 0x80), static_cast<std::uint8_t>(code)});
+}
+
+bool ModbusServer::reply_server_id(Connection& c, const std::uint8_t* frame) {
+  std::vector<std::uint8_t> pdu{MODBUS_FC_REPORT_SLAVE_ID, static_cast<std::uint8_t>(2 + server_id_.size()),
+                                kServerIdByte, 0xFF};
+  pdu.insert(pdu.end(), server_id_.begin(), server_id_.end());
+  return send_pdu(c, frame, pdu);
+}
+
+bool ModbusServer::send_pdu(Connection& c, const std::uint8_t* frame, const std::vector<std::uint8_t>& pdu) {
+  if (!c.can_reply) return false;
+  const std::uint8_t unit = frame[modbus_get_header_length(ctx_) - 1];
+  if (!tcp()) {
+    if (unit == 0) return true;  // an RTU broadcast is never answered
+    std::vector<std::uint8_t> raw{unit};
+    raw.insert(raw.end(), pdu.begin(), pdu.end());
+    modbus_set_socket(ctx_, c.fd);
+    return modbus_send_raw_request(ctx_, raw.data(), static_cast<int>(raw.size())) > 0;  // appends the CRC
+  }
+  // TCP: libmodbus' raw sender would not echo the transaction id, so write the MBAP header here.
+  const std::size_t length = pdu.size() + 1;  // unit id + PDU
+  std::vector<std::uint8_t> adu{frame[0], frame[1], 0, 0, static_cast<std::uint8_t>(length >> 8),
+                                static_cast<std::uint8_t>(length & 0xff), unit};
+  adu.insert(adu.end(), pdu.begin(), pdu.end());
+  if (::send(c.fd, adu.data(), adu.size(), MSG_NOSIGNAL) != static_cast<ssize_t>(adu.size())) {
+    send_failed(c, std::strerror(errno));
     return false;
   }
   return true;
 }
 
-bool ModbusServer::reply_server_id(Connection& c, const std::uint8_t* frame) {
-  const int header = modbus_get_header_length(ctx_);
-  std::vector<std::uint8_t> pdu{frame[header - 1], MODBUS_FC_REPORT_SLAVE_ID,
-                                static_cast<std::uint8_t>(2 + server_id_.size()), kServerIdByte, 0xFF};
-  pdu.insert(pdu.end(), server_id_.begin(), server_id_.end());
+bool ModbusServer::reply(Connection& c, const std::uint8_t* frame, int length) {
+  if (!c.can_reply) return false;
   modbus_set_socket(ctx_, c.fd);
-  if (!tcp()) return modbus_send_raw_request(ctx_, pdu.data(), static_cast<int>(pdu.size())) > 0;
-  // TCP: libmodbus' raw sender would not echo the transaction id, so write the MBAP header here.
-  std::vector<std::uint8_t> adu{frame[0], frame[1], 0, 0, static_cast<std::uint8_t>(pdu.size() >> 8),
-                                static_cast<std::uint8_t>(pdu.size() & 0xff)};
-  adu.insert(adu.end(), pdu.begin(), pdu.end());
-  if (::send(c.fd, adu.data(), adu.size(), MSG_NOSIGNAL) != static_cast<ssize_t>(adu.size())) {
-    close_connection(c, "send failed");
-    return false;
-  }
-  return true;
+  if (modbus_reply(ctx_, frame, length, mapping_) >= 0) return true;
+  if (tcp()) send_failed(c, modbus_strerror(errno));
+  return false;
+}
+
+void ModbusServer::send_failed(Connection& c, const std::string& why) {
+  // The request has been executed; only its answer is lost. Requests already buffered behind it
+  // still run (read_connection closes the connection once they have).
+  if (c.can_reply) spdlog::info("modbus server: cannot answer {} ({}): later requests run unanswered", c.peer, why);
+  c.can_reply = false;
 }
 
 void ModbusServer::handle_request(Connection& c, const std::uint8_t* frame, int length) {
@@ -320,7 +448,9 @@ void ModbusServer::handle_request(Connection& c, const std::uint8_t* frame, int 
   const int header = modbus_get_header_length(ctx_);
   const int pdu_length = length - header - (tcp() ? 0 : 2);  // RTU frames end in a CRC
   const int unit = frame[header - 1];
-  if (tcp() && unit != options_.unit_id && unit != 0xFF) {
+  // TCP: a directly addressed server also answers unit id 0 and 0xFF (Modbus TCP implementation
+  // guide, 4.4.2); pymodbus' Report Server ID sends 0.
+  if (tcp() && unit != options_.unit_id && unit != 0xFF && unit != 0) {
     reply_exception(c, frame, static_cast<ModbusException>(0x0B), fmt::format("unit id {} is not {}", unit, options_.unit_id));
     return;
   }
@@ -376,9 +506,7 @@ void ModbusServer::handle_request(Connection& c, const std::uint8_t* frame, int 
     reply_exception(c, frame, error->exception, error->reason);
     return;
   }
-  modbus_set_socket(ctx_, c.fd);
-  if (modbus_reply(ctx_, frame, length, mapping_) < 0 && tcp())
-    close_connection(c, fmt::format("send failed: {}", modbus_strerror(errno)));
+  reply(c, frame, length);
 }
 
 }  // namespace gonio::devices

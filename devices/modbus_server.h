@@ -3,6 +3,10 @@
 // TCP: several clients at once; each connection's bytes are buffered without blocking and a
 // request is handled only once its whole MBAP frame is in, so a slow, silent or malformed client
 // never holds the loop (malformed frames close their connection; partial frames expire).
+// Every complete frame received is executed, even when the peer has closed (or reset) the
+// connection right after sending it: a STOP sent just before a close is never lost. A full
+// connection table never locks out a live client: a new connection evicts one that never sent a
+// complete request, or else the longest idle one (ServerOptions::evict_idle_after_s).
 // RTU: one serial line (8N1), read with libmodbus' receive and a short byte timeout.
 // Every answer comes from RegisterBank; libmodbus' modbus_reply only formats the response.
 #include "devices/instrument.h"
@@ -28,6 +32,13 @@ struct ServerOptions {
   int max_connections = 8;
   double idle_timeout_s = 300.0;          // close a connection silent this long (0: never)
   double partial_frame_timeout_s = 0.5;   // close a connection whose frame stays incomplete this long
+  double first_request_timeout_s = 10.0;  // close a connection that sent no complete request this long
+  // With the table full, a new connection evicts the oldest one that never sent a complete
+  // request, else the longest idle one if it has been idle this long; else it is refused.
+  double evict_idle_after_s = 1.0;
+  // The fault-injection registers (holding 100-104) answer only when this is set
+  // (`gonio serve --fault-injection`); otherwise they are unmapped (exception 02).
+  bool fault_injection = false;
   std::string rtu_device;                 // non-empty: serve RTU on this serial device instead of TCP
   int rtu_baud = 115200;
 
@@ -41,6 +52,7 @@ struct ServerStats {
   std::atomic<std::uint64_t> accepted_connections{0};
   std::atomic<std::uint64_t> refused_connections{0};
   std::atomic<std::uint64_t> expired_connections{0};  // idle or stuck in a partial frame
+  std::atomic<std::uint64_t> evicted_connections{0};  // closed to make room for a new one
 };
 
 class ModbusServer {
@@ -68,7 +80,10 @@ class ModbusServer {
     int fd = -1;
     std::string peer;
     std::vector<std::uint8_t> buffer;
-    std::chrono::steady_clock::time_point last_activity, partial_since;
+    std::chrono::steady_clock::time_point accepted_at, last_activity, partial_since;
+    bool sent_a_request = false;  // a complete frame arrived: a live client, not a port scan
+    bool peer_closed = false;     // EOF (or a reset) seen: execute what is buffered, then close
+    bool can_reply = true;        // false once a send failed: later requests run unanswered
     std::vector<std::uint8_t> deferred_frame;  // fault injection: a request held back
     std::chrono::steady_clock::time_point deferred_until;
     bool closed = false;
@@ -76,6 +91,8 @@ class ModbusServer {
   using clock = std::chrono::steady_clock;
 
   void accept_connection();
+  Connection* eviction_candidate(clock::time_point now);  // nullptr: none may be evicted
+  void execute_buffered_frames(Connection& connection);
   void read_connection(Connection& connection);
   void serve_rtu_frame(Connection& connection);
   void close_connection(Connection& connection, const std::string& why);
@@ -84,6 +101,12 @@ class ModbusServer {
   void handle_request(Connection& connection, const std::uint8_t* frame, int length);
   bool reply_exception(Connection& connection, const std::uint8_t* frame, ModbusException code, const std::string& why);
   bool reply_server_id(Connection& connection, const std::uint8_t* frame);
+  // Sends `pdu` (function code first) as the answer to `frame`: the MBAP header echoing the
+  // transaction id (TCP) or the unit id and CRC (RTU; nothing for a broadcast).
+  bool send_pdu(Connection& connection, const std::uint8_t* frame, const std::vector<std::uint8_t>& pdu);
+  // libmodbus' modbus_reply, or a note that the peer can no longer be answered.
+  bool reply(Connection& connection, const std::uint8_t* frame, int length);
+  void send_failed(Connection& connection, const std::string& why);
   bool tcp() const { return options_.rtu_device.empty(); }
 
   ServerOptions options_;

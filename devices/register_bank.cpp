@@ -52,6 +52,10 @@ std::optional<BankError> RegisterBank::check_block(RegisterTable table, int addr
     const Register* reg = find_register(table, a);
     if (!reg)
       return BankError{ModbusException::illegal_data_address, fmt::format("{} register {} is not mapped", table_name, a)};
+    if (table == RegisterTable::holding && reg->address >= holding::fault_first && !fault_injection_)
+      return BankError{ModbusException::illegal_data_address,
+                       fmt::format("{} is off: fault injection needs a server started with --fault-injection",
+                                   describe(*reg))};
     if (reg->address < address || reg->address + reg->words() > address + count)
       return BankError{ModbusException::illegal_data_address,
                        fmt::format("block {}-{} splits the 32-bit {}", address, address + count - 1, describe(*reg))};

@@ -26,7 +26,9 @@ struct BankError {
 
 class RegisterBank {
  public:
-  explicit RegisterBank(Instrument& instrument) : instrument_(instrument) {}
+  // `fault_injection`: whether holding registers 100-104 are mapped (else exception 02).
+  explicit RegisterBank(Instrument& instrument, bool fault_injection = false)
+      : instrument_(instrument), fault_injection_(fault_injection) {}
 
   // FC03 / FC04: `count` registers from `address` into `out`. Input addresses from
   // tally::brdf_base on are the hemispherical tally block (registers.h).
@@ -36,6 +38,7 @@ class RegisterBank {
   std::optional<BankError> write(int address, int count, const std::uint16_t* values);
 
   ReplyFaults& faults() { return faults_; }
+  bool fault_injection() const { return fault_injection_; }
   Instrument& instrument() { return instrument_; }
 
  private:
@@ -45,6 +48,7 @@ class RegisterBank {
   void input_image(std::uint16_t* image) const;    // input::table_size registers
 
   Instrument& instrument_;
+  bool fault_injection_;
   ReplyFaults faults_;
 };
 

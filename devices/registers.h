@@ -58,6 +58,9 @@ inline constexpr std::array all{light_theta_target, light_phi_target, detector_t
                                 fault_drop_next_requests, fault_exception_code, fault_exception_count,
                                 fault_fail_next_measurements};
 inline constexpr std::uint16_t table_size = 105;  // addresses 0 .. table_size-1 (with holes: 23-99)
+// The fault-injection registers: addresses fault_first .. table_size-1, mapped only on a server
+// started with fault injection on (ServerOptions::fault_injection).
+inline constexpr std::uint16_t fault_first = fault_delay_next_reply_ms.address;
 }  // namespace holding
 
 namespace input {

@@ -28,6 +28,7 @@ struct ServeOptions {
   double time_scale = -1.0;
   std::string rtu_device;
   bool verbose = false;
+  bool fault_injection = false;
 };
 
 int serve(const ServeOptions& o) {
@@ -43,6 +44,8 @@ int serve(const ServeOptions& o) {
   if (!o.bind_address.empty()) options.bind_address = o.bind_address;
   if (o.port >= 0) options.port = o.port;
   options.rtu_device = o.rtu_device;
+  options.fault_injection = o.fault_injection;
+  if (o.fault_injection) spdlog::warn("gonio serve: fault injection is on: any client can make this server misbehave");
   if (o.verbose) spdlog::set_level(spdlog::level::debug);
 
   // SIGINT/SIGTERM are taken by a thread in sigwait(), which only asks the server loop to stop:
@@ -87,6 +90,8 @@ CommandRegistration registration{
           ->check(CLI::NonNegativeNumber);
       sub.add_option("--rtu", o->rtu_device, "Serve Modbus RTU (8N1) on this serial device instead of TCP");
       sub.add_flag("--verbose", o->verbose, "Log every request");
+      sub.add_flag("--fault-injection", o->fault_injection,
+                   "Map the fault-injection registers (holding 100-104) for testing clients; off by default");
       return [o] { return serve(*o); };
     }};
 

@@ -88,6 +88,13 @@ inline ServerOptions loopback_options() {
   return o;
 }
 
+// loopback_options() with the fault-injection registers mapped (gonio serve --fault-injection).
+inline ServerOptions fault_injection_options() {
+  ServerOptions o = loopback_options();
+  o.fault_injection = true;
+  return o;
+}
+
 // A server on its own thread for the duration of a test.
 struct RunningServer {
   explicit RunningServer(InstrumentConfig config = test_config(), ServerOptions options = loopback_options(),

@@ -177,7 +177,9 @@ TEST(ModbusServer, ExceptionsIllegalDataValue) {
   EXPECT_EQ(c.write_f32(holding::time_scale.address, -1.0f), kIllegalValue);
   EXPECT_EQ(RawClient::exception_of(modbus_write_register(c.ctx, holding::command.address, 0)), kIllegalValue);
   EXPECT_EQ(RawClient::exception_of(modbus_write_register(c.ctx, holding::command.address, 9)), kIllegalValue);
-  EXPECT_EQ(RawClient::exception_of(modbus_write_register(c.ctx, holding::fault_exception_code.address, 99)), kIllegalValue);
+  // Fault injection is off unless the server was started with it: its registers are unmapped.
+  EXPECT_EQ(RawClient::exception_of(modbus_write_register(c.ctx, holding::fault_drop_next_requests.address, 1)),
+            kIllegalAddress);
   // Quantity outside 1..125 (raw frame: libmodbus' client refuses to send it).
   std::uint8_t request[] = {0x00, 0x01, 0x00, 0x00, 0x00, 0x06, 0x01, 0x03, 0x00, 0x00, 0x00, 0x7E};
   std::uint8_t reply[MODBUS_TCP_MAX_ADU_LENGTH];
@@ -280,8 +282,44 @@ TEST(ModbusServer, MeasureRunsOffTheModbusThread) {
   EXPECT_EQ(st.measurement_count, 3u);
 }
 
-TEST(ModbusServer, FaultInjection) {
+TEST(ModbusServer, FaultInjectionIsOffUnlessTheServerIsStartedWithIt) {
   RunningServer s(test_config(0.0));
+  InstrumentClient client(s.endpoint());
+  for (const Register& fault : {holding::fault_delay_next_reply_ms, holding::fault_drop_next_requests,
+                                holding::fault_exception_code, holding::fault_exception_count,
+                                holding::fault_fail_next_measurements}) {
+    try {
+      client.write_u16(fault, 1);
+      FAIL() << fault.name << " accepted";
+    } catch (const ModbusError& e) {
+      EXPECT_EQ(e.exception_code(), kIllegalAddress) << e.what();
+    }
+    EXPECT_THROW(client.read_u16(fault), ModbusError);
+  }
+  EXPECT_EQ(client.read_status().measurement_count, 0u);  // still served
+}
+
+TEST(ModbusServer, AFaultDropCountNeverDropsTheWriteThatClearsIt) {
+  RunningServer s(test_config(0.0), fault_injection_options());
+  InstrumentClient client(s.endpoint(), ClientOptions{.response_timeout = 200ms, .busy_retries = 0});
+  client.write_u16(holding::fault_drop_next_requests, 65535);
+  EXPECT_THROW(client.read_status(), ConnectionError);  // deaf to everything else ...
+  client.reconnect();
+  client.write_u16(holding::fault_drop_next_requests, 0);  // ... but not to the fault registers
+  EXPECT_NO_THROW(client.read_status());
+  // Nor does an injected exception or delay hold back a write to them.
+  client.write_registers(holding::fault_exception_code.address, {4, 100});
+  client.write_registers(holding::fault_exception_code.address, {0, 0});
+  client.write_u16(holding::fault_delay_next_reply_ms, 5000);
+  const auto t0 = std::chrono::steady_clock::now();
+  client.write_u16(holding::fault_delay_next_reply_ms, 0);
+  EXPECT_LT(std::chrono::steady_clock::now() - t0, 150ms);
+  EXPECT_NO_THROW(client.read_status());
+  EXPECT_EQ(client.read_u16(holding::fault_exception_code), 0);
+}
+
+TEST(ModbusServer, FaultInjection) {
+  RunningServer s(test_config(0.0), fault_injection_options());
   InstrumentClient client(s.endpoint(), ClientOptions{.response_timeout = 200ms, .busy_retries = 3});
   client.home(1s);
   // A measurement failure: alarm 4, no result, the count unchanged.
@@ -322,6 +360,7 @@ TEST(ModbusServer, FaultInjection) {
               std::string::npos) << e.what();
   }
   client.write_registers(holding::fault_exception_code.address, {4, 1});
+  EXPECT_THROW(client.write_u16(holding::fault_exception_code, 99), ModbusError);  // not an exception code
   try {
     client.read_u16(input::status);
     FAIL();

@@ -95,3 +95,38 @@ TEST(ModbusRtu, CycleOverAPseudoTerminalPair) {
   EXPECT_EQ(client.read_f32(holding::detector_theta_target), 50.0f);
   EXPECT_GE(s.server.stats().malformed_frames.load(), 1u);
 }
+
+// Function codes libmodbus cannot frame by their code (08 diagnostics, 14 read file record,
+// 2B encapsulated interface) still get exception 01 when their CRC holds, not silence; the
+// request after them is served as usual.
+TEST(ModbusRtu, WellFormedRequestsOfUnsupportedFunctionsGetIllegalFunction) {
+  if (!std::filesystem::exists("/usr/bin/socat")) GTEST_SKIP() << "socat is not installed (it is in .ci/debian-packages.txt)";
+  PtyPair pty;
+  ASSERT_EQ(pty.ends.size(), 2u) << "socat did not report two PTYs";
+  ServerOptions options;
+  options.rtu_device = pty.ends[0];
+  RunningServer s(test_config(0.0), options);
+  modbus_t* ctx = modbus_new_rtu(pty.ends[1].c_str(), 115200, 'N', 8, 1);
+  ASSERT_NE(ctx, nullptr);
+  modbus_set_slave(ctx, 1);
+  modbus_set_response_timeout(ctx, 1, 0);
+  ASSERT_EQ(modbus_connect(ctx), 0) << modbus_strerror(errno);
+  const std::vector<std::vector<std::uint8_t>> requests{
+      {0x01, 0x08, 0x00, 0x00, 0x12, 0x34},                                      // diagnostics: return query data
+      {0x01, 0x14, 0x07, 0x06, 0x00, 0x04, 0x00, 0x01, 0x00, 0x02},              // read file record
+      {0x01, 0x2B, 0x0E, 0x01, 0x00},                                            // read device identification
+  };
+  for (const auto& request : requests) {
+    ASSERT_GT(modbus_send_raw_request(ctx, request.data(), static_cast<int>(request.size())), 0);
+    std::uint8_t reply[MODBUS_RTU_MAX_ADU_LENGTH];
+    const int length = modbus_receive_confirmation(ctx, reply);
+    ASSERT_EQ(length, 5) << "function " << std::hex << int(request[1]) << ": " << modbus_strerror(errno);
+    EXPECT_EQ(reply[1], request[1] | 0x80);
+    EXPECT_EQ(reply[2], 0x01);
+  }
+  std::uint16_t status = 0;
+  EXPECT_EQ(modbus_read_input_registers(ctx, input::status.address, 1, &status), 1) << modbus_strerror(errno);
+  EXPECT_TRUE(status & status_bit::ready);
+  modbus_close(ctx);
+  modbus_free(ctx);
+}
