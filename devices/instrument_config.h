@@ -31,7 +31,7 @@ struct InstrumentConfig {
   double guard_min_separation_deg = 5.0;  // minimum angle between light and detector directions
   double time_scale = 1.0;                // 1 real time, N N-times faster, 0 instant
   std::array<AxisConfig, axis_count> axes;
-  // The sample as the tracer's SPEC (issue 3) and the material name of configs/materials/.
+  // The sample as the tracer's SPEC (geometry/microsurface.h) and the material name of configs/materials/.
   std::string sample_spec = "vgroove:distribution=beckmann,alpha=0.3";
   std::string material = "Au";
   // Power-on values of the detector registers.

@@ -4,7 +4,7 @@
 //
 // PDU addresses are 0-based. 32-bit values take two registers, high word first, big-endian
 // bytes (ABCD, see register_codec.h). Addresses 0-16 (holding) and 0-19 (input) are the public
-// interface of issue 5 and never move; extras come after them, fault injection last.
+// interface (lab software depends on them) and never move; extras come after them, fault injection last.
 #include <array>
 #include <cstdint>
 #include <string>

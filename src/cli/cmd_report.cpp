@@ -197,7 +197,7 @@ std::string multiple_bounce_section(const fit::FitReport& single, const fit::Fit
   return text;
 }
 
-// Issue 7 §2 for a V-cavity sample with known D and α: the single-bounce BRDF is exactly
+// The known-answer table for a V-cavity sample with known D and α: the single-bounce BRDF is exactly
 // Cook-Torrance with the V-cavity G (Heitz 2014), so the fits of the models with that D and G must
 // give back α within their reported uncertainty. "" for any other sample or without a known
 // material (an unknown index would leave F to the fit).

@@ -1,5 +1,5 @@
 // gonio stability: the numerical-stability report of every optics formula and analytic BRDF model
-// (issue 2 §4).
+// (src/stability/stability_report.h).
 #include "cli/command.h"
 #include "stability/stability_report.h"
 

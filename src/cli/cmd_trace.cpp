@@ -1,5 +1,5 @@
 // gonio trace: ray trace a microsurface under a collimated beam and account for every unit of
-// energy (issue 3 §3).
+// energy (src/tracer/path_tracer.h).
 //
 // JSON output (one object):
 //   rays, seconds (tracing, scene build excluded), rays_per_second, scene_build_seconds,

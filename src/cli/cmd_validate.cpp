@@ -1,4 +1,4 @@
-// gonio validate: the validation set of issue 4 §2 for one sample (src/validation/validate.h):
+// gonio validate: the validation set for one sample (src/validation/validate.h):
 // simulated readings against the analytic truths, a Markdown report with PNG plots in --out DIR
 // (DIR/validation.md), exit status 1 when a check fails.
 #include "cli/command.h"

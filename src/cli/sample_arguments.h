@@ -32,7 +32,7 @@ FacetIndex resolve_facet_index(const SampleArguments& arguments, std::size_t max
 // make_microsurface with its std::invalid_argument turned into a UsageError.
 geometry::Microsurface make_sample(const SampleArguments& arguments);
 
-// What a run used (issue 3 §2: "the JSON output lists what the run used"), as the "used" object.
+// What a run used, as the "used" object of the JSON output, so a result says how it was made.
 nlohmann::json trace_usage_json(const tracer::TraceUsage& used);
 
 }  // namespace gonio::cli

@@ -4,7 +4,7 @@
 //
 // Which quantity: `brdf` (default), `single_bounce_brdf`, `multiple_bounce_brdf` or
 // `cosine_corrected_brdf`. results.csv carries standard errors for `brdf`, `single_bounce_brdf` and
-// `multiple_bounce_brdf`; files written before the last two existed, and the cosine-corrected BRDF, get
+// `multiple_bounce_brdf`; files without the last two columns, and the cosine-corrected BRDF, get
 //   σ(single or multiple) = σ(brdf) · sqrt(component / brdf)   (counting statistics: the variance
 //                                                               of a tally scales with its mean),
 //   σ(cosine_corrected)   = σ(brdf) · cos θr.

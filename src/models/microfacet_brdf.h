@@ -7,7 +7,7 @@
 //
 // Written once on the scalar T (models/model_base.h): in double D and Λ come from the bound
 // MicrofacetDistribution, in quad from the same templates of optics/microfacet_formulas.h
-// evaluated in __float128 (set up at the first evaluate_quad, so binding stays as cheap as before).
+// evaluated in __float128 (set up at the first evaluate_quad, so binding does not pay for the quad set-up).
 #include "models/brdf_model.h"
 #include "models/model_base.h"
 #include "optics/masking.h"

@@ -53,7 +53,7 @@ class DescribedModel final : public BrdfModel {
 // which libstdc++ does not set for __float128; the formulas use dot_of below instead.
 template <class T> using Vec3 = glm::vec<3, T>;
 
-// a·b summed in the order glm::dot uses, so the double path rounds exactly as before.
+// a·b summed in the order glm::dot uses, so the double path rounds exactly as glm::dot does.
 template <class T> T dot_of(const Vec3<T>& a, const Vec3<T>& b) { return a.x * b.x + a.y * b.y + a.z * b.z; }
 
 // A Brdf whose formula is one member template of the derived class,

@@ -1,3 +1,3 @@
 # The numerical-stability report: every optics formula in double against quad precision on an
-# extreme grid (issue 2 §4).
+# extreme grid (stability_report.h).
 gonio_library(gonio_stability DEPS gonio_optics gonio_models fmt::fmt nlohmann_json::nlohmann_json)

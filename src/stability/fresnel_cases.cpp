@@ -26,8 +26,8 @@ std::vector<double> cosines_for(double eta) {
 }  // namespace
 
 void add_fresnel_checks(StabilityReport& report) {
-  // Relative error everywhere: R near n ≈ 1 is ~1e-19 and must still be right (issue 2 §4:
-  // rewrite what cancels rather than loosen the tolerance).
+  // Relative error everywhere: R near n ≈ 1 is ~1e-19 and must still be right (where a formula
+  // cancels, it is rewritten rather than the tolerance loosened).
   constexpr double kTolerance = 1e-14;  // measured worst ≈ 1.4e-15
   FormulaCheck dielectric_R("fresnel_dielectric.R", Metric::Relative, kTolerance, 0, 1);
   FormulaCheck dielectric_Rs("fresnel_dielectric.Rs", Metric::Relative, kTolerance, 0, 1);

@@ -1,7 +1,7 @@
 // Stability cases for the analytic BRDF models (models/registry.h): every variant, evaluated in
 // double (Brdf::evaluate) and in quad precision (Brdf::evaluate_quad: the same formula template in
 // __float128, on the same double directions and parameters converted exactly), on the extreme grid
-// of issue 2 §4: θ up to and including 90° and 89.9999°, roughness from 1e-4 to 5 where the
+// of stability_report.h: θ up to and including 90° and 89.9999°, roughness from 1e-4 to 5 where the
 // model has one, Phong/Strauss exponents up to 10⁴, retro-reflection ωi = ωo, the exact mirror
 // direction and directions a few lobe widths off it (the highlight, where 1 − cos cancels),
 // anisotropic models at several φ. The error is relative (f is unbounded), f must be finite and ≥ 0.
@@ -18,7 +18,7 @@
 namespace gonio::stability {
 namespace {
 
-// Values to try for one parameter besides its default: its bounds, the roughness grid of §4 within
+// Values to try for one parameter besides its default: its bounds, the roughness grid (extreme_alphas) within
 // the bounds, large exponents, near-mirror smoothness.
 std::vector<double> probe_values(const models::ParameterSpec& spec) {
   std::vector<double> values{spec.lower, spec.upper};

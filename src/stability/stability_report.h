@@ -1,5 +1,5 @@
 #pragma once
-// The numerical-stability report of issue 2 §4: every optics formula and every analytic BRDF model
+// The numerical-stability report: every optics formula and every analytic BRDF model
 // variant (models/registry.h, Brdf::evaluate_quad) evaluated in double and in
 // quad precision on an extreme grid (θ up to and including 90° and 89.9999°, α from 1e-4 to 5,
 // n from 1 + 1e-9 to 100, k from 0 to 1000, η < 1 past the critical angle, half-vectors at the
@@ -11,7 +11,7 @@
 
 namespace gonio::stability {
 
-// The grids shared by the sections (degrees and dimensionless values as the issue states them).
+// The grids shared by the sections (degrees and dimensionless values, as the report prints them).
 std::vector<double> extreme_angles_deg();
 std::vector<double> extreme_alphas();
 

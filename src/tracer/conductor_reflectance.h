@@ -3,7 +3,7 @@
 // for a whole batch of bounce cosines at once.
 //
 // Unpolarized at every bounce: this ignores the polarization that one bounce gives the light
-// arriving at the next (an approximation for multiple bounces; issue 3 §2).
+// arriving at the next (an approximation for multiple bounces, stated in src/tracer/README.md).
 //
 // Per bounce, in real arithmetic with the index's constants computed once: the exact conductor
 // reflectance of Born & Wolf (§14.2; pbrt-v3's FrConductor), with cosθt = a + ib implicit in

@@ -144,7 +144,7 @@ struct EnergyTally {
   void add(const EnergyTally& other);  // sum, index by index
 };
 
-// What the run used, for the JSON output (issue 3 §2: "the JSON output lists what the run used").
+// What the run used, for the JSON output, so a result says how it was made.
 struct TraceUsage {
   bool fresnel = false;
   std::size_t wavelengths = 1;

@@ -1,5 +1,5 @@
 #pragma once
-// Error against run time (issue 4 §3): reference cases with closed-form truth measured at growing
+// Error against run time: reference cases with closed-form truth measured at growing
 // ray budgets by plain Monte Carlo and by Owen-scrambled Sobol (and, for the V-cavity, Sobol entry
 // points with random cavities, to show what the quasi-random cavity draws add).
 //

@@ -1,5 +1,5 @@
 #pragma once
-// The analytic truths a virtual measurement is checked against (issue 4 §2, §3), written once:
+// The analytic truths a virtual measurement is checked against, written once:
 // the tests, `gonio validate` and `gonio convergence` all use these.
 //
 //   V-cavity single bounce   f1 = F(ωi·h) D(h) G_vcavity(ωi, ωo, h) / (4 cos θi cos θo)

@@ -1,5 +1,5 @@
 #pragma once
-// The validation set of issue 4 §2 for one sample: simulated readings against the analytic truths
+// The validation set for one sample: simulated readings against the analytic truths
 // of validation/truths.h, with z-scores and a pass/fail verdict per check (its criterion stated).
 //
 //   vcavity   single-bounce BRDF vs F(ωi·h) D G_vcavity / (4 cos θi cos θo), in and out of the plane
