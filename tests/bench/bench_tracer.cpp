@@ -1,6 +1,6 @@
 // bench_tracer: the full tracer (bounces, Fresnel, energy and bounce tallies, leak checks)
 // against a bare Embree loop that only intersects and reflects, on the same scene, incident
-// direction, rays and thread count (issue 3 §4). Prints paths/s of both, their ratio, and the
+// direction, rays and thread count (src/tracer/README.md). Prints paths/s of both, their ratio, and the
 // 2-vs-1-thread scaling, wall clock and CPU time, and the leaks the full tracer saw.
 //
 // The bare loop is deliberately minimal: a plain robust Embree scene without the tracer's
@@ -482,7 +482,7 @@ int main(int argc, char** argv) {
   std::printf("full/bare, F=1/bare: wall-clock throughput over the best bare loop's. Mp/cpu-s: million paths per CPU\n"
               "second (1 thread: the tracing thread's own CPU time, so other jobs on the machine hardly matter).\n"
               "leaks: rays the full tracer lost through the surface, summed over all its runs (must be 0).\n"
-              "Issue 3 §4 targets: full >= 0.8 x best bare with 2 threads (13.7 / 9.3 Mpaths/s for the 4-triangle\n"
+              "Targets: full >= 0.8 x best bare with 2 threads (13.7 / 9.3 Mpaths/s for the 4-triangle\n"
               "tile / 131k groove mesh on a quiet 2-core machine), and 2 threads >= 1.7 x 1 thread.\n");
   return 0;
 }

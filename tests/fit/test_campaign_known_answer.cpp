@@ -1,4 +1,4 @@
-// Issue 7 §2 end to end: the shipped vcavity-validation campaign (Heitz's V-cavity ensemble,
+// The known-answer fit end to end: the shipped vcavity-validation campaign (Heitz's V-cavity ensemble,
 // Beckmann α = 0.3, F = 1, 1° detector) run on the embedded instrument over Modbus, its
 // results.csv read back, and Cook-Torrance (Beckmann, whose G is the V-cavity G) fitted to the
 // single-bounce column: α must come back within its reported uncertainty, ks at 1.

@@ -1,4 +1,4 @@
-// Issue 7 §2, the known-answer fit: the tracer's single-bounce BRDF of Heitz's V-cavity ensemble
+// The known-answer fit: the tracer's single-bounce BRDF of Heitz's V-cavity ensemble
 // (Beckmann, α = 0.3) in gold at 550 nm is exactly Cook-Torrance with the V-cavity G (Heitz 2014,
 // JCGT 3(2)), so fitting cook-torrance(beckmann, exact) to it must recover α within the reported
 // uncertainty — with gold's index held, and with the index free. With multiple bounces included

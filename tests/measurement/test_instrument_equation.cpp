@@ -20,7 +20,7 @@ TEST(DetectorSolidAngle, SmallAperturesKeepTheirDigits) {
   EXPECT_NEAR(detector_solid_angle_sr(beta) / (kPi * beta * beta), 1.0, 1e-10);
 }
 
-// A perfect Lambertian reference: f = ρ/π at every detector position (issue 4 §4). A detector of
+// A perfect Lambertian reference: f = ρ/π at every detector position (the reference standard). A detector of
 // finite half-angle β averages f cos θ over its cone: ∫_cone cos θ dω = cos θr π sin²β exactly
 // (cone above the horizon), so the instrument equation reads ρ/π · π sin²β / Ω = ρ/π (1 + cos β)/2.
 TEST(InstrumentEquation, LambertianReferenceGivesAlbedoOverPi) {

@@ -238,7 +238,7 @@ TEST(FresnelSchlick, ExactAtNormalAndGrazingIncidence) {
   EXPECT_GT(std::abs(fresnel_schlick(c, 0.04) - fresnel_dielectric(c, 1.5).R), 1e-3);
 }
 
-// The extreme grid of the stability report (issue 2 §4), checked here locally: every value
+// The extreme grid of the stability report (src/stability/stability_report.h), checked here locally: every value
 // finite and in [0, 1], and R, Rs, Rp within a few ulps of the quad-precision evaluation.
 TEST(FresnelStability, ConductorAgreesWithQuadOnTheExtremeGrid) {
   const std::vector<double> thetas_deg{0.0, 1e-6, 10.0, 30.0, 41.8, 45.0, 60.0, 80.0, 89.0, 89.9, 89.9999, 90.0};

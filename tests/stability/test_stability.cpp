@@ -1,5 +1,5 @@
 // The suite fails on any non-finite value, out-of-range value or exceeded tolerance of the
-// numerical-stability report (issue 2 §4).
+// numerical-stability report (src/stability/stability_report.h).
 #include "models/registry.h"
 #include "stability/stability_report.h"
 

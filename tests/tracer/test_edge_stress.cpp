@@ -1,10 +1,10 @@
-// Stress test of watertightness (issue 3 §2, §4: "no ray may leak"): rays aimed at points on and
+// Stress test of watertightness (no ray may leak, src/tracer/README.md): rays aimed at points on and
 // beside the edges and corners of every generated sample's triangles, 1 to 10^4 lifts away
 // (SurfaceScene::lift), from random, grazing and near-horizon directions, traced with and without
 // clear starts (SurfaceScene::clear_start). No ray may cross a facet from behind or fall through.
-// 10.8 million rays, ~17 s on one core. Before the fixes of session 7 (a query leaving by the box
-// floor goes on without end; a run of queries that slipped past a vertex is traced again) up to
-// 1756 of 100000 rays per case leaked (tests/tracer/test_path_tracer.cpp and
+// 10.8 million rays, ~17 s on one core. Without the tracer's floor exit (a query leaving by the
+// box floor goes on without end) and slip retries (a run of queries that slipped past a vertex is
+// traced again) up to 1756 of 100000 rays per case leak (tests/tracer/test_path_tracer.cpp and
 // test_sample_tracer.cpp hold one focused test per fault).
 #include "common/traced_sample.h"
 #include "core/conventions.h"

@@ -373,8 +373,8 @@ TEST(ClearStarts, ARaySkimmingTowardsASteepWallStillMeetsIt) {
 // A lifted query's origin is up to lift·|n_i|/|d_i| further than its bounce point from the plane
 // it leaves the box by; the query must go that much further. In a shallow valley on the box floor
 // (5° grooves), a ray leaving a facet a few lifts from the valley, 3° downwards towards the facet
-// across it, meets that facet just above the floor: before this, the lifted query ended where
-// the bounce point's ray meets the floor and the ray fell through.
+// across it, meets that facet just above the floor: a lifted query that ended where the bounce
+// point's ray meets the floor would let the ray fall through.
 TEST(LiftedQueries, ReachTheBoxFloorFromTheLiftedOrigin) {
   const double descent = radians_from_degrees(3.0);
   Fixture f(vgroove_tile(5.0));

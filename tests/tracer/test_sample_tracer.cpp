@@ -241,9 +241,9 @@ TEST(Watertight, RaysAimedAtVerticesOf2DSurfacesNeverLeak) {
 // right at the rim, descending more steeply than the facet beyond it, meets that facet at its edge
 // on the border, just after the wrap. That edge has no neighbour in the scene (border copies are
 // made across valleys only), so a float ray can pass just outside it and, having wrapped, go on
-// under the surface: before session 7, up to 6500 of 8000 rays aimed at the rims and tile corners
-// of a 64-groove tile were counted as leaked, and up to 81 % of their energy fell through. The
-// tracer notices where the ray comes out (it falls through or crosses a facet from behind) and
+// under the surface: without the retry below, up to 6500 of 8000 rays aimed at the rims and tile
+// corners of a 64-groove tile are counted as leaked, and up to 81 % of their energy falls through.
+// The tracer notices where the ray comes out (it falls through or crosses a facet from behind) and
 // traces the run again from beside the ray, from its start before the wrap.
 TEST(Watertight, RaysCrossingTheWrapPlaneAtARimNeverLeak) {
   EmbreeDevice device;
@@ -298,7 +298,7 @@ TEST(Watertight, RaysThatSlipPastAVertexAreTracedAgainFromBesideIt) {
 // it from behind at that facet's border: it is neither a leak nor a slip to trace again. Rays a
 // hair above the horizon (cos θ = 1e-7) over a steep grating skim its rims at their height, one
 // every few wraps wherever they start, so retries from beside them touch again (up to 19 of 1500
-// were counted as leaked when every such crossing was taken for a slip).
+// are counted as leaked if every such crossing is taken for a slip).
 TEST(Watertight, RaysSkimmingTheRimsAreNotLeaks) {
   EmbreeDevice device;
   const TracedSample sample(device, geometry::make_microsurface("vgroove:distribution=beckmann,alpha=3,grooves=64"));

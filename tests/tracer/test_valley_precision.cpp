@@ -1,8 +1,8 @@
 // Watertightness where float precision is coarse next to the features: a grating of 32768 unit
 // grooves (131k triangles, the bench's groove mesh size) is a tile 32768 wide, so a float ray
 // origin is only good to ~1e-3 there while a bounce point may lie 1e-5 from a valley line. A ray
-// that bounces that close to a valley must still meet the facet across the valley (issue 3 §4:
-// "no ray may leak").
+// that bounces that close to a valley must still meet the facet across the valley: no ray may
+// leak (src/tracer/README.md).
 #include "core/conventions.h"
 #include "geometry/vgroove.h"
 #include "tracer/path_tracer.h"
@@ -89,8 +89,8 @@ TEST(ValleyPrecision, BouncesNextToValleyLinesOfAWideTileNeverLeak) {
   expect_valley_bounces_are_watertight(35.6, 30.0, 1e-4, 20000);
 }
 
-// Before the neighbour test (SurfaceScene::nearest_concave_neighbour_hit) about 3 in 10 of the
-// 60° rays fell through the tile under the valley line.
+// Without the neighbour test (SurfaceScene::nearest_concave_neighbour_hit) about 3 in 10 of the
+// 60° rays fall through the tile under the valley line.
 TEST(ValleyPrecision, SteepAndShallowGroovesAtOtherIncidences) {
   expect_valley_bounces_are_watertight(60.0, 0.0, 1e-3, 10000);
   expect_valley_bounces_are_watertight(45.0, 0.0, 1e-3, 10000);

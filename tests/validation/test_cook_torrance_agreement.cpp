@@ -1,4 +1,4 @@
-// Issue 4 §2 on a small budget: the simulated single-bounce BRDF of the V-cavity ensemble equals
+// The validation of src/validation on a small budget: the simulated single-bounce BRDF of the V-cavity ensemble equals
 // the Cook-Torrance microfacet BRDF F(ωi·h) D(h) G_vcavity(ωi, ωo, h) / (4 cos θi cos θo)
 // (Heitz 2014: the V-cavity G is exact for this microsurface), in and out of the plane of
 // incidence, for Beckmann and GGX, a metal and a dielectric — within the simulation's uncertainty.
