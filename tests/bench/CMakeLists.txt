@@ -3,3 +3,13 @@ add_executable(bench_tracer bench_tracer.cpp)
 target_link_libraries(bench_tracer PRIVATE gonio_tracer gonio_geometry gonio_materials embree TBB::tbb)
 add_test(NAME bench_tracer COMMAND bench_tracer)
 set_tests_properties(bench_tracer PROPERTIES LABELS bench TIMEOUT 1800)
+
+# Load and soak of `gonio serve` (loopback only, bounded): a campaign over --connect among 15
+# other clients; the soak runs 10 minutes and checks the server's RSS and descriptors stay flat.
+add_executable(load_modbus load_modbus.cpp)
+target_link_libraries(load_modbus PRIVATE gonio_devices)
+add_test(NAME load_modbus COMMAND load_modbus $<TARGET_FILE:gonio> ${GONIO_SOURCE_DIR}/tests/campaign/small.toml)
+set_tests_properties(load_modbus PROPERTIES LABELS bench TIMEOUT 600)
+add_test(NAME soak_modbus COMMAND load_modbus $<TARGET_FILE:gonio> ${GONIO_SOURCE_DIR}/tests/campaign/small.toml
+         --soak-seconds 600)
+set_tests_properties(soak_modbus PROPERTIES LABELS "bench;slow" TIMEOUT 900)
