@@ -64,9 +64,9 @@ TEST(InstrumentConfig, BeamKeysAreReadAndChecked) {
   EXPECT_EQ(c.beam_divergence_half_angle_deg, 0.5);
   EXPECT_EQ(c.beam_spot_diameter_mm, 3.0);
   std::string e = load_error(replaced(text, "divergence_half_angle_deg = 0.0", "divergence_half_angle_deg = 12"));
-  EXPECT_NE(e.find(".toml:29: beam.divergence_half_angle_deg: 12 is outside [0, 10]"), std::string::npos) << e;
+  EXPECT_NE(e.find(".toml:30: beam.divergence_half_angle_deg: 12 is outside [0, 10]"), std::string::npos) << e;
   e = load_error(replaced(text, "spot_diameter_mm = 0.0", "spot_diameter_mm = -1"));
-  EXPECT_NE(e.find(".toml:30: beam.spot_diameter_mm: -1 is outside"), std::string::npos) << e;
+  EXPECT_NE(e.find(".toml:31: beam.spot_diameter_mm: -1 is outside"), std::string::npos) << e;
   e = load_error(replaced(text, "spot_diameter_mm = 0.0", "spot_diameter_mm = 1.0\nwaist_mm = 2"));
   EXPECT_NE(e.find("beam.waist_mm: unknown key"), std::string::npos) << e;
 }
@@ -74,9 +74,9 @@ TEST(InstrumentConfig, BeamKeysAreReadAndChecked) {
 TEST(InstrumentConfig, ErrorsNameFileLineAndKey) {
   const std::string text = default_text();
   std::string e = load_error(replaced(text, "unit_id = 1", "unit_id = 1\nspeed = 3"));
-  EXPECT_NE(e.find(".toml:24: modbus.speed: unknown key"), std::string::npos) << e;
+  EXPECT_NE(e.find(".toml:25: modbus.speed: unknown key"), std::string::npos) << e;
   e = load_error(replaced(text, "port = 1502", "port = \"1502\""));
-  EXPECT_NE(e.find(".toml:22: modbus.port: expected an integer"), std::string::npos) << e;
+  EXPECT_NE(e.find(".toml:23: modbus.port: expected an integer"), std::string::npos) << e;
   e = load_error(replaced(text, "max_deg = 85.0", "max_deg = 95.0"));
   EXPECT_NE(e.find("axes.light_theta: a θ axis must have limits within [0, 90)"), std::string::npos) << e;
   e = load_error(replaced(text, "guard_min_separation_deg = 5.0", "guard_min_separation_deg = -1"));
@@ -89,4 +89,10 @@ TEST(InstrumentConfig, ErrorsNameFileLineAndKey) {
   EXPECT_NE(e.find("axes.sample_rotation.acceleration_deg_s2: missing"), std::string::npos) << e;
   e = load_error("[instrument\nname = 1");
   EXPECT_NE(e.find(".toml:1:"), std::string::npos) << e;
+}
+
+TEST(InstrumentConfig, PowerOnRaysMustNotExceedTheExposureLimit) {
+  const std::string text = default_text();
+  const std::string e = load_error(replaced(text, "rays_per_exposure = 100000", "rays_per_exposure = 20000000"));
+  EXPECT_NE(e.find("detector.rays_per_exposure: 20000000 exceeds max_rays_per_exposure 10000000"), std::string::npos) << e;
 }

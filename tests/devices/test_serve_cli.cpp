@@ -122,6 +122,6 @@ TEST(GonioServe, BadProfileIsAUsageError) {
   }
   ServeProcess serve({"--config", path.string()});
   EXPECT_EQ(serve.exit_status(5s), 2) << serve.log;
-  EXPECT_NE(serve.log.find(path.string() + ":23: modbus.prot: unknown key"), std::string::npos) << serve.log;
+  EXPECT_NE(serve.log.find(path.string() + ":24: modbus.prot: unknown key"), std::string::npos) << serve.log;
   std::filesystem::remove(path);
 }
