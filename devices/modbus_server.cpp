@@ -356,7 +356,10 @@ void ModbusServer::serve_rtu_frame(Connection& c) {
   if (length < 0) {
     ++stats_.malformed_frames;
     spdlog::warn("modbus server: RTU frame dropped: {}", modbus_strerror(errno));
-    modbus_flush(ctx_);
+    // Skip the rest of the bad frame up to the line's silence. (modbus_flush's tcflush would also
+    // discard a next frame already in and an answer not yet sent.)
+    while (read_rest_of_rtu_frame(modbus_get_socket(ctx_), frame, 0, sizeof frame) == int(sizeof frame)) {
+    }
     return;
   }
   dispatch(c, frame, length);
