@@ -11,7 +11,17 @@ endif()
 set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
 
 option(GONIO_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+# The libFuzzer targets of tests/fuzz/ (clang only): everything sanitized and instrumented for
+# coverage, the targets linked with libFuzzer. Use a build directory of its own.
+option(GONIO_FUZZ "Build the fuzz targets with libFuzzer (clang; implies GONIO_SANITIZE)" OFF)
 add_compile_options(-Wall -Wextra)
+if(GONIO_FUZZ)
+  if(NOT CMAKE_CXX_COMPILER_ID MATCHES "Clang")
+    message(FATAL_ERROR "GONIO_FUZZ needs clang (CC=clang CXX=clang++), not ${CMAKE_CXX_COMPILER_ID}")
+  endif()
+  set(GONIO_SANITIZE ON)
+  add_compile_options(-fsanitize=fuzzer-no-link)
+endif()
 if(GONIO_SANITIZE)
   add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
   add_link_options(-fsanitize=address,undefined)

@@ -38,5 +38,9 @@ gonio_test_area(devices DEPS gonio_devices gonio_detector)
 gonio_test_area(cli DEPS gonio_core nlohmann_json::nlohmann_json)
 gonio_test_area(fit DEPS gonio_fit gonio_measurement gonio_geometry fmt::fmt)
 
+# Fuzz targets: their corpora replayed in every run (label fuzz-corpus), fuzzing itself opt-in
+# (-DGONIO_FUZZ=ON with clang; tests/fuzz/README.md).
+add_subdirectory(fuzz)
+
 # Benchmarks (label bench, opt-in).
 add_subdirectory(bench)
