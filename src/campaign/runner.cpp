@@ -278,10 +278,11 @@ RunSummary run_campaign(const Campaign& campaign, const RunOptions& options) {
           measure_hemispherical_point(client, options, campaign, point, *light, result);
         } else {
           devices::InstrumentStatus status;
+          const std::uint32_t seed = light->seed;  // a copy: clang 14 cannot capture a structured binding
           with_reconnect(client, options, [&] {
             client.move_to(pose_of(point.geometry), kMoveTimeout);
             client.configure_detector({point.geometry.wavelength_nm, static_cast<std::uint32_t>(point.rays),
-                                       campaign.instrument.detector_aperture_deg, light->seed});
+                                       campaign.instrument.detector_aperture_deg, seed});
             status = client.measure(kMeasureTimeout);
           });
           take_measurement(result, status.result);
