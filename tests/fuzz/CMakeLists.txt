@@ -64,3 +64,5 @@ gonio_fuzz_target(mesh_obj SOURCE fuzz_mesh.cpp DEFINITIONS GONIO_FUZZ_MESH_EXTE
 gonio_fuzz_target(mesh_ply SOURCE fuzz_mesh.cpp DEFINITIONS GONIO_FUZZ_MESH_EXTENSION=".ply" DEPS gonio_geometry)
 gonio_fuzz_target(mesh_stl SOURCE fuzz_mesh.cpp DEFINITIONS GONIO_FUZZ_MESH_EXTENSION=".stl" DEPS gonio_geometry)
 gonio_fuzz_target(mesh_off SOURCE fuzz_mesh.cpp DEFINITIONS GONIO_FUZZ_MESH_EXTENSION=".off" DEPS gonio_geometry)
+gonio_fuzz_target(modbus_tcp DEPS gonio_devices)
+gonio_fuzz_target(modbus_rtu DEPS gonio_devices)
