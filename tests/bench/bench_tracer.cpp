@@ -434,6 +434,7 @@ int main(int argc, char** argv) {
               "bare-1", "bare-M", "bare-C", "full/", "F=1/", "full", "bare", "full/", "rays/", "leaks");
   std::printf("%-52s %3s %8s %8s %8s %8s %8s | %6s %6s | %8s %8s %6s | %6s %5s\n", "", "", "Mpath/s", "Mpath/s",
               "Mpath/s", "Mpath/s", "Mpath/s", "bare", "bare", "Mp/cpu-s", "Mp/cpu-s", "bare", "path", "");
+  std::uint64_t leaked_rays = 0;  // over every scene and run: the exit status
   for (const auto& [name, spec] : cases) {
     if (!only.empty() && name.find(only) == std::string::npos) continue;
     const geometry::Microsurface surface = geometry::make_microsurface(spec);
@@ -469,6 +470,7 @@ int main(int argc, char** argv) {
                   full.paths_per_second / best_bare, full_mirror.paths_per_second / best_bare, cpu_rate(full),
                   best_bare_cpu, cpu_rate(full) / best_bare_cpu, full.rays_per_path,
                   (unsigned long long)(full.leaked_rays + full_mirror.leaked_rays));
+      leaked_rays += full.leaked_rays + full_mirror.leaked_rays;
       if (threads == 1) {
         full_one = full.paths_per_second, bare_one = best_bare;
       } else {
@@ -484,5 +486,9 @@ int main(int argc, char** argv) {
               "leaks: rays the full tracer lost through the surface, summed over all its runs (must be 0).\n"
               "Targets: full >= 0.8 x best bare with 2 threads (13.7 / 9.3 Mpaths/s for the 4-triangle\n"
               "tile / 131k groove mesh on a quiet 2-core machine), and 2 threads >= 1.7 x 1 thread.\n");
+  if (leaked_rays > 0) {
+    std::printf("FAIL: the full tracer leaked %llu rays\n", (unsigned long long)leaked_rays);
+    return 1;  // a leak is a tracer bug, whatever the speed
+  }
   return 0;
 }
