@@ -59,8 +59,11 @@ int read_rest_of_rtu_frame(int fd, std::uint8_t* frame, int length, int capacity
   constexpr int kRtuSilenceMs = 20;  // far above 3.5 characters at 9600 baud (4 ms)
   while (length < capacity) {
     pollfd p{fd, POLLIN, 0};
-    if (::poll(&p, 1, kRtuSilenceMs) <= 0) break;
+    const int ready = ::poll(&p, 1, kRtuSilenceMs);
+    if (ready < 0 && errno == EINTR) continue;  // a signal is not the line's silence
+    if (ready <= 0) break;
     const ssize_t n = ::read(fd, frame + length, static_cast<std::size_t>(capacity - length));
+    if (n < 0 && errno == EINTR) continue;
     if (n <= 0) break;
     length += static_cast<int>(n);
   }

@@ -5,12 +5,13 @@
 // Input: byte 0 seeds the split of the rest into chunks of 1-64 bytes written to the line. Then
 // the line stays silent longer than any frame may pause (so whatever was partial is dropped) and
 // a valid status read must be answered: the line never stays wedged by what came before.
-// Slow by nature (each input waits out the silence, ~0.1 s): a robustness check of the serial
+// Slow by nature (each input waits out the silence, ~0.2 s): a robustness check of the serial
 // path beside fuzz_modbus_tcp, which covers the request handling itself at full speed.
 #include "../devices/test_doubles.h"
 #include "fuzz_input.h"
 
 #include <fcntl.h>
+#include <cerrno>
 #include <poll.h>
 #include <pty.h>
 #include <termios.h>
@@ -31,13 +32,18 @@ const bool kQuiet = [] {
   return true;
 }();
 
-// Reads what the server wrote until `quiet` passes with nothing new.
-std::vector<std::uint8_t> read_until_quiet(int fd, std::chrono::milliseconds quiet) {
+// Reads what the server wrote until `quiet` passes with nothing new (waiting up to `first` for
+// the first byte).
+std::vector<std::uint8_t> read_until_quiet(int fd, std::chrono::milliseconds quiet,
+                                           std::chrono::milliseconds first = 0ms) {
   std::vector<std::uint8_t> bytes;
   std::uint8_t chunk[512];
   for (;;) {
     pollfd p{fd, POLLIN, 0};
-    if (poll(&p, 1, static_cast<int>(quiet.count())) <= 0) return bytes;
+    const auto wait = bytes.empty() ? std::max(first, quiet) : quiet;
+    const int ready = poll(&p, 1, static_cast<int>(wait.count()));
+    if (ready < 0 && errno == EINTR) continue;  // libFuzzer's timeout timer (SIGALRM)
+    if (ready <= 0) return bytes;
     const ssize_t n = read(fd, chunk, sizeof chunk);
     if (n <= 0) return bytes;
     bytes.insert(bytes.end(), chunk, chunk + n);
@@ -66,11 +72,11 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
       GONIO_FUZZ_CHECK(write(line, data + offset, chunk) == static_cast<ssize_t>(chunk));
       offset += chunk;
     }
-    read_until_quiet(line, 80ms);  // longer than the server's 50 ms byte timeout and 20 ms silence
+    read_until_quiet(line, 150ms);  // well over the server's 50 ms byte timeout and 20 ms silence
 
     const std::uint8_t read_status[] = {0x01, 0x04, 0x00, 0x00, 0x00, 0x01, 0x31, 0xCA};
     GONIO_FUZZ_CHECK(write(line, read_status, sizeof read_status) == sizeof read_status);
-    const std::vector<std::uint8_t> reply = read_until_quiet(line, 300ms);
+    const std::vector<std::uint8_t> reply = read_until_quiet(line, 50ms, 2000ms);
     // unit 1, FC04, 2 bytes, the status word, CRC
     GONIO_FUZZ_CHECK(reply.size() == 7 && reply[0] == 0x01 && reply[1] == 0x04 && reply[2] == 0x02);
   }

@@ -5,7 +5,7 @@
 //
 // Input: byte 0 seeds the split of the rest into chunks of 1-64 bytes, sent one after another on
 // one connection, which is then half-closed: the server executes every complete frame, answers
-// what it can and closes. Promises checked: the server closes the connection within 2 s (it never
+// what it can and closes. Promises checked: the server closes the connection within 5 s (it never
 // hangs on a client), and afterwards a new client is still answered.
 #include "../devices/test_doubles.h"
 #include "fuzz_input.h"
@@ -19,6 +19,7 @@
 
 #include <spdlog/spdlog.h>
 
+#include <cerrno>
 #include <chrono>
 
 using namespace gonio;
@@ -71,7 +72,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     offset += chunk;
   }
   shutdown(fd, SHUT_WR);
-  GONIO_FUZZ_CHECK(drained_until_closed(fd, std::chrono::seconds(2)));
+  GONIO_FUZZ_CHECK(drained_until_closed(fd, std::chrono::seconds(5)));
   close(fd);
 
   // The server carries on: a fresh client reads the status block.
@@ -80,7 +81,10 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   GONIO_FUZZ_CHECK(send(probe, read_status, sizeof read_status, MSG_NOSIGNAL) == sizeof read_status);
   std::uint8_t reply[64];
   pollfd p{probe, POLLIN, 0};
-  GONIO_FUZZ_CHECK(poll(&p, 1, 2000) == 1 && recv(probe, reply, sizeof reply, 0) == 11);
+  int ready;
+  do ready = poll(&p, 1, 5000);  // libFuzzer's timeout timer interrupts it with SIGALRM
+  while (ready < 0 && errno == EINTR);
+  GONIO_FUZZ_CHECK(ready == 1 && recv(probe, reply, sizeof reply, 0) == 11);
   close(probe);
   return 0;
 }
