@@ -43,31 +43,45 @@ std::uint16_t modbus_crc16(const std::uint8_t* bytes, int length) {
   return static_cast<std::uint16_t>((crc << 8) | (crc >> 8));
 }
 
-// Function codes whose request length libmodbus 3.1.6 derives itself (modbus_receive frames
-// them); for every other code it reads only four bytes.
-bool rtu_length_is_known(std::uint8_t function) {
-  switch (function) {
-    case 0x01: case 0x02: case 0x03: case 0x04: case 0x05: case 0x06:
-    case 0x0F: case 0x10: case 0x11: case 0x16: case 0x17: return true;
-    default: return false;
+// The length of the RTU request frame at the start of `bytes` (`available` of them) when its
+// function code tells it (unit, function, data, CRC); 0 while too few bytes are in to tell, or for
+// a function whose frame only the line's silence ends.
+int rtu_request_length(const std::uint8_t* bytes, int available) {
+  if (available < 2) return 0;
+  switch (bytes[1]) {
+    case 0x01: case 0x02: case 0x03: case 0x04: case 0x05: case 0x06: return 8;
+    case 0x0F: case 0x10: return available >= 7 ? 9 + bytes[6] : 0;  // byte count at offset 6
+    case 0x11: return 4;
+    case 0x16: return 10;
+    case 0x17: return available >= 11 ? 13 + bytes[10] : 0;  // write byte count at offset 10
+    default: return 0;
   }
 }
 
-// Appends bytes from the serial line to `frame` (holding `length`) until the line stays silent
-// for kRtuSilence or `capacity` is reached; returns the new length.
-int read_rest_of_rtu_frame(int fd, std::uint8_t* frame, int length, int capacity) {
-  constexpr int kRtuSilenceMs = 20;  // far above 3.5 characters at 9600 baud (4 ms)
-  while (length < capacity) {
+constexpr int kRtuByteTimeoutMs = 50;  // a pause this long ends a frame (a partial one is dropped)
+constexpr int kRtuSilenceMs = 20;      // after a broken frame: skip bytes until the line is this quiet
+
+// Waits up to `timeout_ms` for the line to become readable; false on silence.
+bool rtu_bytes_within(int fd, int timeout_ms) {
+  for (;;) {
     pollfd p{fd, POLLIN, 0};
-    const int ready = ::poll(&p, 1, kRtuSilenceMs);
+    const int ready = ::poll(&p, 1, timeout_ms);
     if (ready < 0 && errno == EINTR) continue;  // a signal is not the line's silence
-    if (ready <= 0) break;
-    const ssize_t n = ::read(fd, frame + length, static_cast<std::size_t>(capacity - length));
-    if (n < 0 && errno == EINTR) continue;
-    if (n <= 0) break;
-    length += static_cast<int>(n);
+    return ready > 0;
   }
-  return length;
+}
+
+// Appends what the line holds now to `buffer` (the device is non-blocking); false on an error.
+bool read_rtu_bytes(int fd, std::vector<std::uint8_t>& buffer) {
+  std::uint8_t chunk[MODBUS_RTU_MAX_ADU_LENGTH];
+  for (;;) {
+    const ssize_t n = ::read(fd, chunk, sizeof chunk);
+    if (n < 0 && errno == EINTR) continue;
+    if (n < 0) return errno == EAGAIN || errno == EWOULDBLOCK;
+    if (n == 0) return false;
+    buffer.insert(buffer.end(), chunk, chunk + n);
+    if (n < static_cast<ssize_t>(sizeof chunk)) return true;
+  }
 }
 
 // Whether the request whose PDU starts at `pdu` is an FC06/FC10 write touching the fault
@@ -127,9 +141,6 @@ ModbusServer::ModbusServer(const InstrumentConfig& config, const MeasurementBack
     modbus_set_slave(ctx_, options_.unit_id);
     if (modbus_connect(ctx_) != 0)
       throw std::runtime_error(fmt::format("modbus server: cannot open serial device {}: {}", options_.rtu_device, modbus_strerror(errno)));
-    // A partial RTU frame holds the (only) link for at most this long.
-    modbus_set_byte_timeout(ctx_, 0, 50'000);
-    modbus_set_indication_timeout(ctx_, 0, 50'000);
     auto connection = std::make_unique<Connection>();
     connection->fd = modbus_get_socket(ctx_);
     connection->peer = options_.rtu_device;
@@ -204,7 +215,7 @@ void ModbusServer::run() {
       if (tcp())
         read_connection(c);
       else
-        serve_rtu_frame(c);
+        serve_rtu_line(c);
     }
     // New connections after the reads: an eviction never closes a connection whose bytes are in.
     if (listen_fd_ >= 0 && (watched[1].revents & POLLIN)) accept_connection();
@@ -338,34 +349,47 @@ void ModbusServer::execute_buffered_frames(Connection& c) {
   if (offset > 0 && !c.buffer.empty()) c.partial_since = clock::now();
 }
 
-void ModbusServer::serve_rtu_frame(Connection& c) {
-  std::uint8_t frame[MODBUS_RTU_MAX_ADU_LENGTH];
-  int length = modbus_receive(ctx_, frame);
+void ModbusServer::serve_rtu_line(Connection& c) {
+  // Framed here rather than by modbus_receive: after a request addressed to another unit,
+  // libmodbus reads the next frame as that unit's answer ("confirmation to ignore"), so a request
+  // to an absent unit made it swallow the next request addressed to this one.
+  if (!read_rtu_bytes(c.fd, c.buffer)) {
+    spdlog::warn("modbus server: RTU line {}: {}", c.peer, std::strerror(errno));
+    std::this_thread::sleep_for(std::chrono::milliseconds(kRtuByteTimeoutMs));  // no busy loop on a dead line
+  }
   c.last_activity = clock::now();
-  if (length == 0) return;  // addressed to another unit: libmodbus ignores it
-  if (length < 0 && errno == EMBBADCRC && !rtu_length_is_known(frame[1])) {
-    // libmodbus frames a request by its function code and reads just the unit, function and two
-    // "CRC" bytes of one it does not know (08, 14, 2B, ...). Take the rest of the frame up to the
-    // line's silence: if the CRC of the whole holds, it is a well-formed request (exception 01).
-    length = read_rest_of_rtu_frame(modbus_get_socket(ctx_), frame, 4, sizeof frame);
-    if (length >= 4 && modbus_crc16(frame, length - 2) == be16(frame + length - 2)) {
-      if (frame[0] == options_.unit_id || frame[0] == 0) dispatch(c, frame, length);
-      return;
+  while (!c.buffer.empty()) {
+    const int length = rtu_request_length(c.buffer.data(), static_cast<int>(c.buffer.size()));
+    if (length == 0 || static_cast<int>(c.buffer.size()) < length) {
+      if (c.buffer.size() < MODBUS_RTU_MAX_ADU_LENGTH && rtu_bytes_within(c.fd, kRtuByteTimeoutMs)) {
+        if (!read_rtu_bytes(c.fd, c.buffer)) break;
+        continue;
+      }
+      // Silence (or a full frame's worth of bytes): what is in is the whole frame, or a broken one.
+      std::vector<std::uint8_t> frame;
+      frame.swap(c.buffer);
+      serve_rtu_frame(c, frame);
+      continue;
     }
+    const std::vector<std::uint8_t> frame(c.buffer.begin(), c.buffer.begin() + length);
+    c.buffer.erase(c.buffer.begin(), c.buffer.begin() + length);
+    serve_rtu_frame(c, frame);
+  }
+}
+
+void ModbusServer::serve_rtu_frame(Connection& c, const std::vector<std::uint8_t>& frame) {
+  const int length = static_cast<int>(frame.size());
+  if (length < 4 || modbus_crc16(frame.data(), length - 2) != be16(frame.data() + length - 2)) {
     ++stats_.malformed_frames;
-    spdlog::warn("modbus server: RTU frame of {} bytes dropped: its CRC does not match", length);
+    spdlog::warn("modbus server: RTU frame of {} bytes dropped: {}", length, length < 4 ? "too short" : "bad CRC");
+    // Nothing after a broken frame can be framed: skip it up to the line's silence.
+    do c.buffer.clear();
+    while (rtu_bytes_within(c.fd, kRtuSilenceMs) && read_rtu_bytes(c.fd, c.buffer));
+    c.buffer.clear();
     return;
   }
-  if (length < 0) {
-    ++stats_.malformed_frames;
-    spdlog::warn("modbus server: RTU frame dropped: {}", modbus_strerror(errno));
-    // Skip the rest of the bad frame up to the line's silence. (modbus_flush's tcflush would also
-    // discard a next frame already in and an answer not yet sent.)
-    while (read_rest_of_rtu_frame(modbus_get_socket(ctx_), frame, 0, sizeof frame) == int(sizeof frame)) {
-    }
-    return;
-  }
-  dispatch(c, frame, length);
+  if (frame[0] != options_.unit_id && frame[0] != 0) return;  // another unit's traffic on the line
+  dispatch(c, frame.data(), length);
 }
 
 void ModbusServer::dispatch(Connection& c, const std::uint8_t* frame, int length) {

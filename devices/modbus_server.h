@@ -7,7 +7,8 @@
 // connection right after sending it: a STOP sent just before a close is never lost. A full
 // connection table never locks out a live client: a new connection evicts one that never sent a
 // complete request, or else the longest idle one (ServerOptions::evict_idle_after_s).
-// RTU: one serial line (8N1), read with libmodbus' receive and a short byte timeout.
+// RTU: one serial line (8N1), framed here: by the request's length where its function code
+// tells it, else by 50 ms of silence; then the CRC and the unit id decide.
 // Every answer comes from RegisterBank; libmodbus' modbus_reply only formats the response.
 #include "devices/instrument.h"
 #include "devices/measurement_backend.h"
@@ -94,7 +95,8 @@ class ModbusServer {
   Connection* eviction_candidate(clock::time_point now);  // nullptr: none may be evicted
   void execute_buffered_frames(Connection& connection);
   void read_connection(Connection& connection);
-  void serve_rtu_frame(Connection& connection);
+  void serve_rtu_line(Connection& connection);  // every frame the line holds now
+  void serve_rtu_frame(Connection& connection, const std::vector<std::uint8_t>& frame);
   void close_connection(Connection& connection, const std::string& why);
   // Fault injection first, then handle_request. `frame` is a whole ADU as libmodbus frames it.
   void dispatch(Connection& connection, const std::uint8_t* frame, int length);

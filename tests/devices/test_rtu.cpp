@@ -130,3 +130,29 @@ TEST(ModbusRtu, WellFormedRequestsOfUnsupportedFunctionsGetIllegalFunction) {
   modbus_close(ctx);
   modbus_free(ctx);
 }
+
+// A master scanning the line asks units that do not exist. libmodbus' own receive would take the
+// next frame after a request to another unit for that unit's answer and swallow it: the request
+// to this server right after the unanswered one was lost.
+TEST(ModbusRtu, ARequestToAnAbsentUnitDoesNotSwallowTheNextOne) {
+  if (!std::filesystem::exists("/usr/bin/socat")) GTEST_SKIP() << "socat is not installed (it is in .ci/debian-packages.txt)";
+  PtyPair pty;
+  ASSERT_EQ(pty.ends.size(), 2u) << "socat did not report two PTYs";
+  ServerOptions options;
+  options.rtu_device = pty.ends[0];
+  RunningServer s(test_config(0.0), options);
+  modbus_t* ctx = modbus_new_rtu(pty.ends[1].c_str(), 115200, 'N', 8, 1);
+  ASSERT_NE(ctx, nullptr);
+  modbus_set_response_timeout(ctx, 0, 200'000);
+  ASSERT_EQ(modbus_connect(ctx), 0) << modbus_strerror(errno);
+  for (int absent : {6, 2, 247}) {
+    std::uint16_t status = 0;
+    modbus_set_slave(ctx, absent);
+    EXPECT_EQ(modbus_read_input_registers(ctx, input::status.address, 1, &status), -1) << "unit " << absent;
+    modbus_set_slave(ctx, 1);
+    EXPECT_EQ(modbus_read_input_registers(ctx, input::status.address, 1, &status), 1)
+        << "the request after one to unit " << absent << ": " << modbus_strerror(errno);
+  }
+  modbus_close(ctx);
+  modbus_free(ctx);
+}

@@ -21,6 +21,7 @@
 
 #include <cerrno>
 #include <chrono>
+#include <cstdio>
 
 using namespace gonio;
 
@@ -32,7 +33,12 @@ int connect_to(int port) {
   addr.sin_family = AF_INET;
   addr.sin_port = htons(static_cast<std::uint16_t>(port));
   addr.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
-  GONIO_FUZZ_CHECK(connect(fd, reinterpret_cast<sockaddr*>(&addr), sizeof addr) == 0);
+  // A signal (libFuzzer's SIGALRM) may interrupt connect(); the attempt goes on: wait for it.
+  while (connect(fd, reinterpret_cast<sockaddr*>(&addr), sizeof addr) != 0 && errno != EISCONN) {
+    if (errno != EINTR && errno != EALREADY && errno != EINPROGRESS) std::perror("connect");
+    GONIO_FUZZ_CHECK(errno == EINTR || errno == EALREADY || errno == EINPROGRESS);
+    usleep(100);
+  }
   return fd;
 }
 
