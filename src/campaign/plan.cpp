@@ -3,11 +3,14 @@
 #include "core/conventions.h"
 
 #include <fmt/format.h>
+#include <fmt/ranges.h>
 
 #include <algorithm>
 #include <cmath>
 #include <map>
+#include <stdexcept>
 #include <tuple>
+#include <type_traits>
 
 namespace gonio::campaign {
 namespace {
@@ -54,16 +57,58 @@ template <class F> void for_each_light(const LightPositions& light, F&& visit) {
 
 constexpr double kTolerance = 1e-9;
 
+// The in-plane detectors of one light position: the multiples k·step for |k| ≤ steps, and the
+// specular −θi when it is not one of them and lies within ±max. Counted in double, so a tiny step
+// is a large count rather than an int overflow.
+struct InPlaneDetectors {
+  double steps = 0.0;
+  bool extra_specular = false;
+  double count() const { return 2.0 * steps + 1.0 + (extra_specular ? 1.0 : 0.0); }
+};
+
+InPlaneDetectors in_plane_detectors(double theta_i, const InPlaneScan& scan) {
+  InPlaneDetectors detectors;
+  detectors.steps = std::floor(scan.theta_r_max_deg / scan.theta_r_step_deg + kTolerance);
+  const double nearest_k = std::round(theta_i / scan.theta_r_step_deg);  // −θi = −k·step if it is on the grid
+  const bool on_grid = nearest_k <= detectors.steps && std::abs(nearest_k * scan.theta_r_step_deg - theta_i) < kTolerance;
+  detectors.extra_specular = !on_grid && theta_i <= scan.theta_r_max_deg;
+  return detectors;
+}
+
 // Signed in-plane detector angles: multiples of the step within ±max, and the specular −θi.
 std::vector<double> in_plane_signed_angles(double theta_i, const InPlaneScan& scan) {
-  const int k_max = int(std::floor(scan.theta_r_max_deg / scan.theta_r_step_deg + kTolerance));
+  const InPlaneDetectors detectors = in_plane_detectors(theta_i, scan);
+  const auto k_max = static_cast<long long>(detectors.steps);
   std::vector<double> angles;
-  for (int k = -k_max; k <= k_max; ++k) angles.push_back(k * scan.theta_r_step_deg);
-  const bool on_grid = std::any_of(angles.begin(), angles.end(),
-                                   [&](double a) { return std::abs(a + theta_i) < kTolerance; });
-  if (!on_grid && theta_i <= scan.theta_r_max_deg) angles.push_back(-theta_i);
+  for (long long k = -k_max; k <= k_max; ++k) angles.push_back(double(k) * scan.theta_r_step_deg);
+  if (detectors.extra_specular) angles.push_back(-theta_i);
   std::sort(angles.begin(), angles.end());
   return angles;
+}
+
+// The hemisphere grid beyond the normal: θr = k·step for k = 1 … theta_count, φr = j·phi_step for
+// j = 0 … phi_count − 1.
+struct HemisphereGrid {
+  double theta_count = 0.0, phi_count = 0.0;
+  double count() const { return 1.0 + theta_count * phi_count; }  // + the normal, once
+};
+
+HemisphereGrid hemisphere_grid(const HemisphereScan& scan) {
+  return {std::floor((scan.theta_r_max_deg + kTolerance) / scan.theta_r_step_deg),
+          std::ceil((360.0 - kTolerance) / scan.phi_r_step_deg)};
+}
+
+double light_position_count(const LightPositions& light) {
+  return double(light.theta_i_deg.size()) * double(light.phi_i_deg.size()) * double(light.sample_rotation_deg.size()) *
+         double(light.wavelengths_nm.size());
+}
+
+// A point count for messages: exact while a double holds it exactly, else three digits.
+std::string count_text(double count) { return count < 1e15 ? fmt::format("{:.0f}", count) : fmt::format("{:.3g}", count); }
+
+std::string light_positions_text(const LightPositions& light) {
+  const double count = light_position_count(light);
+  return fmt::format("{} light position{}", count_text(count), count == 1.0 ? "" : "s");
 }
 
 struct Expander {
@@ -137,10 +182,11 @@ struct Expander {
     for_each_light(scan.light, [&](Geometry g) {
       g.theta_r_deg = g.phi_r_deg = 0.0;
       add(s, g, false);  // the normal, once
-      for (int k = 1; k * scan.theta_r_step_deg <= scan.theta_r_max_deg + kTolerance; ++k)
-        for (int j = 0; j * scan.phi_r_step_deg < 360.0 - kTolerance; ++j) {
-          g.theta_r_deg = k * scan.theta_r_step_deg;
-          g.phi_r_deg = j * scan.phi_r_step_deg;
+      const HemisphereGrid grid = hemisphere_grid(scan);
+      for (long long k = 1; k <= static_cast<long long>(grid.theta_count); ++k)
+        for (long long j = 0; j < static_cast<long long>(grid.phi_count); ++j) {
+          g.theta_r_deg = double(k) * scan.theta_r_step_deg;
+          g.phi_r_deg = double(j) * scan.phi_r_step_deg;
           add(s, g, false);
         }
     });
@@ -200,7 +246,70 @@ std::uint32_t light_position_seed(std::uint64_t campaign_seed, std::size_t light
   return counter_seed(campaign_seed, 0x6c69676874ull /* "light" */, light_position_index);
 }
 
+PointCount count_scan_points(const Scan& scan) {
+  PointCount count;
+  std::visit(
+      [&](const auto& definition) {
+        using Definition = std::decay_t<decltype(definition)>;
+        if constexpr (std::is_same_v<Definition, GridScan>) {
+          count.points = 1.0;
+          for (const GridAxis& axis : definition.axes) {
+            count.points *= double(axis.values.size());
+            if (axis.values.size() > 1) count.factors.push_back(fmt::format("{} {}", axis.values.size(), axis_key(axis.kind)));
+          }
+        } else if constexpr (std::is_same_v<Definition, ListScan>) {
+          count.points = double(definition.points.size());
+        } else if constexpr (std::is_same_v<Definition, InPlaneScan>) {
+          // The specular point may add one detector at some θi: count it per θi.
+          const double others = light_position_count(definition.light) / double(definition.light.theta_i_deg.size());
+          double most = 0.0;
+          for (double theta_i : definition.light.theta_i_deg) {
+            const double detectors = in_plane_detectors(theta_i, definition).count();
+            count.points += others * detectors;
+            most = std::max(most, detectors);
+          }
+          count.factors = {light_positions_text(definition.light),
+                           fmt::format("up to {} detector positions (theta_r_step {})", count_text(most),
+                                       definition.theta_r_step_deg)};
+        } else if constexpr (std::is_same_v<Definition, HemisphereScan>) {
+          const HemisphereGrid grid = hemisphere_grid(definition);
+          count.points = light_position_count(definition.light) * grid.count();
+          count.factors = {light_positions_text(definition.light),
+                           fmt::format("{} detector positions (1 + {} theta_r × {} phi_r)", count_text(grid.count()),
+                                       count_text(grid.theta_count), count_text(grid.phi_count))};
+        } else {  // retro, merl: one point per light position
+          count.points = light_position_count(definition.light);
+        }
+      },
+      scan.definition);
+  if (count.factors.size() < 2) count.factors.clear();  // a single factor is the count itself
+  return count;
+}
+
+void check_plan_size(const Campaign& campaign) {
+  const auto where = [&](int line) { return fmt::format("{}:{}", campaign.file.string(), line); };
+  double total = 0.0;
+  std::vector<std::string> terms;
+  for (const Scan& scan : campaign.scans) {
+    const PointCount count = count_scan_points(scan);
+    if (count.points > double(kMaxPlanPoints))
+      throw std::runtime_error(fmt::format("{}: scan '{}' has {}{} points, over the limit of {} points per "
+                                           "campaign (src/campaign/README.md)",
+                                           where(scan.line), scan.name,
+                                           count.factors.empty() ? "" : fmt::format("{} = ", fmt::join(count.factors, " × ")),
+                                           count_text(count.points), kMaxPlanPoints));
+    total += count.points;
+    terms.push_back(count_text(count.points));
+  }
+  if (total > double(kMaxPlanPoints))
+    throw std::runtime_error(fmt::format("{}: the scans have {} = {} points together, over the limit of {} "
+                                         "points per campaign (src/campaign/README.md)",
+                                         where(campaign.scans.front().line), fmt::join(terms, " + "), count_text(total),
+                                         kMaxPlanPoints));
+}
+
 Plan plan_campaign(const Campaign& campaign) {
+  check_plan_size(campaign);
   Expander expander{campaign, {}, {}};
   for (std::size_t s = 0; s < campaign.scans.size(); ++s)
     std::visit([&](const auto& definition) { expander.expand(s, definition); }, campaign.scans[s].definition);

@@ -62,6 +62,24 @@ double light_detector_separation_deg(const Geometry& point);
 std::uint32_t point_seed(std::uint64_t campaign_seed, std::size_t point_index);
 std::uint32_t light_position_seed(std::uint64_t campaign_seed, std::size_t light_position_index);
 
+// The most points a plan may hold, over all its scans. A million points is days of a real
+// instrument at a second per point, and a plan of them takes about 150 MB; a bigger plan is a
+// typo (a step of 1e-6, a range of 89001 values per axis) that would allocate until bad_alloc.
+constexpr std::size_t kMaxPlanPoints = 1'000'000;
+
+// How many points a scan plans, counted arithmetically (nothing is allocated), with the factors
+// that make the count, for messages: e.g. {"89001 theta_i", "89001 theta_r"}.
+struct PointCount {
+  double points = 0.0;  // a double: the product of absurd factors must not overflow
+  std::vector<std::string> factors;
+};
+PointCount count_scan_points(const Scan& scan);
+
+// Throws std::runtime_error "FILE:LINE: ..." when the plan would exceed kMaxPlanPoints (a scan
+// alone, at its [[scan]] line, or all scans together), naming the counts. plan_campaign calls it
+// before allocating anything.
+void check_plan_size(const Campaign& campaign);
+
 Plan plan_campaign(const Campaign& campaign);
 
 // Dry-run estimate: the runner visits the measured points in index order starting from home

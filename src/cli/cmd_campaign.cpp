@@ -37,8 +37,9 @@ campaign::Campaign load(const std::string& file) {
 }
 
 int dry_run(const campaign::Campaign& c) {
-  const campaign::Plan plan = campaign::plan_campaign(c);
+  campaign::Plan plan;
   try {
+    plan = campaign::plan_campaign(c);  // refuses a plan over its point limit before allocating it
     campaign::validate_campaign_against_instrument(c, plan);
   } catch (const std::runtime_error& e) {
     throw UsageError(e.what());
