@@ -3,6 +3,7 @@
 // analytic model (--model NAME, integral over outgoing directions).
 #include "cli/command.h"
 #include "cli/model_arguments.h"
+#include "cli/option_ranges.h"
 #include "core/conventions.h"
 #include "models/albedo.h"
 #include "models/microfacet_brdf.h"
@@ -30,10 +31,13 @@ CommandRegistration registration{
       auto options = std::make_shared<AlbedoOptions>();
       sub.add_option("--model", options->model, "Analytic model (default: microfacet, the F = 1 microfacet BRDF)");
       sub.add_option("--distribution", options->distribution, "beckmann|ggx|gaussian (microfacet models)");
-      sub.add_option("--alpha", options->alpha, "Roughness alpha (microfacet models)");
+      sub.add_option("--alpha", options->alpha, "Roughness alpha (microfacet models), (0, 10]")->check(number_in({0.0, 10.0, true, false}));
       sub.add_option("--masking", options->masking, "vcavity|smith-separable|smith-correlated (microfacet model)");
-      sub.add_option("--theta", options->theta_deg, "Incidence polar angle, degrees [0, 90)")->required();
-      sub.add_option("--phi", options->phi_deg, "Incidence azimuth, degrees (matters for anisotropic models)");
+      sub.add_option("--theta", options->theta_deg, "Incidence polar angle, degrees [0, 90)")
+          ->required()
+          ->check(number_in(kPolarAngleDeg));
+      sub.add_option("--phi", options->phi_deg, "Incidence azimuth, degrees (matters for anisotropic models)")
+          ->check(number_in(kAzimuthDeg));
       sub.add_flag("--json", options->json, "Print one JSON object");
       sub.allow_extras();
       sub.footer("Other model settings as --<name> value, e.g. gonio albedo --model ward-balanced --alpha 0.3 --theta 80");

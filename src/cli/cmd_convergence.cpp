@@ -2,6 +2,7 @@
 // (src/validation/convergence.h), plain Monte Carlo beside scrambled Sobol; writes
 // DIR/convergence-NAME.md and DIR/convergence-NAME.png.
 #include "cli/command.h"
+#include "cli/option_ranges.h"
 #include "validation/convergence.h"
 
 #include <fmt/format.h>
@@ -61,9 +62,10 @@ CommandRegistration registration{
       auto o = std::make_shared<ConvergenceOptions>();
       sub.add_option("--case", o->case_name, "flat-conductor | vcavity | mirror-grating")->required();
       sub.add_option("--budgets", o->budgets, "Ray budgets per light position, comma-separated (default per case)")
-          ->delimiter(',');
-      sub.add_option("--seed", o->seed, "Random seed (default 1)");
-      sub.add_option("--threads", o->threads, "Threads (default 0: all cores)");
+          ->delimiter(',')
+          ->check(integer_in(1, kMaxRays));
+      sub.add_option("--seed", o->seed, "Random seed (default 1)")->check(integer_in(0, kMaxSeed));
+      sub.add_option("--threads", o->threads, "Threads (default 0: all cores)")->check(integer_in(0, kMaxThreads));
       sub.add_option("--out", o->out, "Output directory (default out/convergence)");
       sub.add_flag("--json", o->json, "Print the table as one JSON object");
       return [o] { return run(*o); };

@@ -1,6 +1,7 @@
 // gonio fit: fits the analytic models to a campaign's results.csv (metric, solver and
 // uncertainties: src/fit/fit.h) and ranks them, best first.
 #include "cli/command.h"
+#include "cli/option_ranges.h"
 #include "fit/fit.h"
 #include "fit/fit_output.h"
 #include "fit/measurement_table.h"
@@ -73,9 +74,9 @@ CommandRegistration registration{
       sub.add_option("--material", options->material,
                      "Known material (Au, Ag, Cu, Al or none = F 1): holds eta, kappa at the data's wavelength");
       sub.add_option("--starts", options->starts, "Starts per model: defaults + Halton points (default 8)")
-          ->check(CLI::Range(1, 1000));
+          ->check(integer_in(1, kMaxFitStarts));
       sub.add_option("--sigma-floor", options->sigma_floor, "Floor of the log-space uncertainty s (default 1e-3)")
-          ->check(CLI::PositiveNumber);
+          ->check(number_in({0.0, 10.0, true, false}));
       sub.add_option("--out", options->out, "Write fit.md, fit.json and plots/ here");
       sub.add_flag("--json", options->json, "Print {\"models\": [...]} best first");
       sub.footer(

@@ -1,5 +1,6 @@
 // gonio fresnel: exact Fresnel reflectance of a smooth interface, from an index or a material table.
 #include "cli/command.h"
+#include "cli/option_ranges.h"
 #include "core/conventions.h"
 #include "materials/material.h"
 #include "optics/fresnel.h"
@@ -8,7 +9,6 @@
 #include <complex>
 #include <iostream>
 #include <memory>
-#include <sstream>
 
 namespace gonio::cli {
 namespace {
@@ -23,28 +23,16 @@ struct FresnelOptions {
 
 nlohmann::json complex_json(std::complex<double> z) { return {z.real(), z.imag()}; }
 
-// A number as the user would write it (91, 1e-09), for error messages.
-std::string number_text(double value) {
-  std::ostringstream text;
-  text << value;
-  return text.str();
-}
 
 int run(const FresnelOptions& options) {
   const bool by_index = options.eta_option->count() > 0, by_material = options.material_option->count() > 0;
   if (by_index && by_material) throw UsageError("give either --eta (with --kappa) or --material, not both");
   if (!by_index && !by_material) throw UsageError("give the index with --eta N [--kappa K], or --material NAME --wavelength NM");
   if (options.theta_option->count() == 0) throw UsageError("--theta DEG is required (angle of incidence from the normal)");
-  if (!(options.theta_deg >= 0.0 && options.theta_deg <= 90.0))
-    throw UsageError("--theta " + number_text(options.theta_deg) + " is outside [0, 90] degrees");
 
   std::complex<double> eta;
   if (by_index) {
     if (options.wavelength_option->count()) throw UsageError("--wavelength only applies with --material");
-    if (!(options.eta > 0.0) || !std::isfinite(options.eta))
-      throw UsageError("--eta " + number_text(options.eta) + " must be a positive number");
-    if (!(options.kappa >= 0.0) || !std::isfinite(options.kappa))
-      throw UsageError("--kappa " + number_text(options.kappa) + " must be a non-negative number");
     eta = {options.eta, options.kappa};
   } else {
     if (options.kappa_option->count()) throw UsageError("--kappa only applies with --eta; a material's k comes from its table");
@@ -108,11 +96,14 @@ CommandRegistration registration{
           "coefficients rs, rp). The index is relative (transmitted / incident): --eta N --kappa K, or\n"
           "--material NAME --wavelength NM from the tables in configs/materials (override with\n"
           "GONIO_MATERIALS_DIR). kappa = 0 is a dielectric; --schlick adds Schlick's 1994 approximation.\n");
-      options->eta_option = sub.add_option("--eta", options->eta, "Real part n of the relative index");
-      options->kappa_option = sub.add_option("--kappa", options->kappa, "Imaginary part k of the relative index (default 0)");
-      options->theta_option = sub.add_option("--theta", options->theta_deg, "Angle of incidence from the normal, degrees [0, 90]");
+      options->eta_option = sub.add_option("--eta", options->eta, "Real part n of the relative index")->check(number_in(kRefractiveIndex));
+      options->kappa_option = sub.add_option("--kappa", options->kappa, "Imaginary part k of the relative index (default 0)")
+          ->check(number_in(kExtinctionIndex));
+      options->theta_option = sub.add_option("--theta", options->theta_deg, "Angle of incidence from the normal, degrees [0, 90]")
+          ->check(number_in({0.0, 90.0}));
       options->material_option = sub.add_option("--material", options->material, "Material table name (e.g. Au, Ag, Cu, Al)");
-      options->wavelength_option = sub.add_option("--wavelength", options->wavelength_nm, "Vacuum wavelength, nm (with --material)");
+      options->wavelength_option = sub.add_option("--wavelength", options->wavelength_nm, "Vacuum wavelength, nm (with --material)")
+          ->check(number_in(kWavelengthNm));
       sub.add_flag("--schlick", options->schlick, "Also print Schlick's approximation F0 + (1 - F0)(1 - cos)^5");
       sub.add_flag("--json", options->json, "Print one JSON object");
       return [options] { return run(*options); };

@@ -6,6 +6,7 @@
 //    "solid_angle_sr", "rays", "seconds", ...};
 // several (repeated --theta-r/--phi-r, or --in-plane STEP): an array of such objects.
 #include "cli/command.h"
+#include "cli/option_ranges.h"
 #include "cli/sample_arguments.h"
 #include "measurement/measurement.h"
 #include "tracer/embree_device.h"
@@ -37,7 +38,7 @@ struct MeasureOptions {
 std::vector<measurement::DetectorPosition> detector_positions(const MeasureOptions& o) {
   std::vector<measurement::DetectorPosition> positions;
   if (o.in_plane_step_deg) {
-    if (!(*o.in_plane_step_deg > 0.0)) throw UsageError("--in-plane STEP must be > 0 degrees");
+    // STEP is at least kInPlaneStepDeg.lo (checked as parsed): at most 1790 detectors.
     // Signed θr in the plane of incidence: negative on the specular side (φr = φi + 180°).
     for (double signed_theta = -89.0 + std::fmod(89.0, *o.in_plane_step_deg); signed_theta < 90.0;
          signed_theta += *o.in_plane_step_deg) {
@@ -150,22 +151,30 @@ CommandRegistration registration{
     [](CLI::App& sub) -> Action {
       auto o = std::make_shared<MeasureOptions>();
       add_sample_options(sub, o->sample);
-      sub.add_option("--theta-i", o->theta_i_deg, "Light polar angle θi, degrees [0, 90)")->required();
-      sub.add_option("--phi-i", o->phi_i_deg, "Light azimuth φi, degrees (default 0)");
-      sub.add_option("--theta-r", o->theta_r_deg, "Detector polar angle θr, degrees (repeatable, pairs with --phi-r)");
-      sub.add_option("--phi-r", o->phi_r_deg, "Detector azimuth φr, degrees (repeatable)");
-      sub.add_option("--in-plane", o->in_plane_step_deg, "Detectors every STEP degrees across the plane of incidence");
-      sub.add_option("--aperture", o->aperture_deg, "Detector aperture half-angle β, degrees (0, 10] (default 1)");
-      sub.add_option("--rays", o->rays, "Rays for the light position (default 1e6)");
-      sub.add_option("--seed", o->seed, "Random seed (default 1)");
-      sub.add_option("--threads", o->threads, "Threads (default 0: all cores)");
+      sub.add_option("--theta-i", o->theta_i_deg, "Light polar angle θi, degrees [0, 90)")
+          ->required()
+          ->check(number_in(kPolarAngleDeg));
+      sub.add_option("--phi-i", o->phi_i_deg, "Light azimuth φi, degrees (default 0)")->check(number_in(kAzimuthDeg));
+      sub.add_option("--theta-r", o->theta_r_deg, "Detector polar angle θr, degrees (repeatable, pairs with --phi-r)")
+          ->check(number_in(kPolarAngleDeg));
+      sub.add_option("--phi-r", o->phi_r_deg, "Detector azimuth φr, degrees (repeatable)")->check(number_in(kAzimuthDeg));
+      sub.add_option("--in-plane", o->in_plane_step_deg, "Detectors every STEP degrees across the plane of incidence, [0.1, 90]")
+          ->check(number_in(kInPlaneStepDeg));
+      sub.add_option("--aperture", o->aperture_deg, "Detector aperture half-angle β, degrees (0, 10] (default 1)")
+          ->check(number_in(kApertureDeg));
+      sub.add_option("--rays", o->rays, "Rays for the light position (default 1e6)")->check(integer_in(1, kMaxRays));
+      sub.add_option("--seed", o->seed, "Random seed (default 1)")->check(integer_in(0, kMaxSeed));
+      sub.add_option("--threads", o->threads, "Threads (default 0: all cores)")->check(integer_in(0, kMaxThreads));
       sub.add_option("--sampling", o->sampling, "sobol (Owen-scrambled, default) or random");
-      sub.add_option("--replicates", o->replicates, "Independent replicates behind the error bar (default 64)");
-      sub.add_option("--max-bounces", o->max_bounces, "Depth cap (default 1000)");
+      sub.add_option("--replicates", o->replicates, "Independent replicates behind the error bar (default 64)")
+          ->check(integer_in(2, kMaxReplicates));
+      sub.add_option("--max-bounces", o->max_bounces, "Depth cap (default 1000)")->check(integer_in(1, kMaxBounces));
       sub.add_option("--divergence", o->divergence_deg,
                      "Beam divergence half-angle δ, degrees [0, 45] (default 0: collimated); the part of the "
-                     "cone below the horizon counts as missed");
-      sub.add_option("--spot", o->spot_diameter, "Beam spot diameter in sample units (finite meshes; 0: fills the sample)");
+                     "cone below the horizon counts as missed")
+          ->check(number_in(kDivergenceDeg));
+      sub.add_option("--spot", o->spot_diameter, "Beam spot diameter in sample units [0, 1e6] (finite meshes; 0: fills the sample)")
+          ->check(number_in(kSpotDiameter));
       sub.add_flag("--json", o->json, "Print JSON (an object, or an array for several detectors)");
       return [o] { return run(*o); };
     }};

@@ -1,6 +1,7 @@
 // gonio model: evaluate one analytic BRDF model at one pair of directions, or list the models.
 #include "cli/command.h"
 #include "cli/model_arguments.h"
+#include "cli/option_ranges.h"
 #include "core/conventions.h"
 #include "models/registry.h"
 
@@ -58,10 +59,10 @@ CommandRegistration registration{
       auto options = std::make_shared<ModelOptions>();
       sub.add_option("NAME", options->name, "Model name (see --list); then its settings as --<name> value");
       sub.add_flag("--list", options->list, "List the models, their choices and parameters (with --json: as JSON)");
-      sub.add_option("--theta-i", options->theta_i_deg, "Incidence polar angle, degrees [0, 90]");
-      sub.add_option("--phi-i", options->phi_i_deg, "Incidence azimuth, degrees");
-      sub.add_option("--theta-o", options->theta_o_deg, "Outgoing polar angle, degrees [0, 90]");
-      sub.add_option("--phi-o", options->phi_o_deg, "Outgoing azimuth, degrees");
+      sub.add_option("--theta-i", options->theta_i_deg, "Incidence polar angle, degrees [0, 90]")->check(number_in({0.0, 90.0}));
+      sub.add_option("--phi-i", options->phi_i_deg, "Incidence azimuth, degrees")->check(number_in(kAzimuthDeg));
+      sub.add_option("--theta-o", options->theta_o_deg, "Outgoing polar angle, degrees [0, 90]")->check(number_in({0.0, 90.0}));
+      sub.add_option("--phi-o", options->phi_o_deg, "Outgoing azimuth, degrees")->check(number_in(kAzimuthDeg));
       sub.add_flag("--json", options->json, "Print one JSON object");
       sub.allow_extras();
       sub.footer("Model settings: --<choice> value and --<parameter> value, e.g.\n"
@@ -76,9 +77,6 @@ CommandRegistration registration{
         if (options->name.empty()) throw UsageError("missing model NAME; valid models: " + models::model_names());
         for (const char* angle : {"--theta-i", "--phi-i", "--theta-o", "--phi-o"})
           if (sub.count(angle) == 0) throw UsageError(std::string("missing ") + angle);
-        for (double theta : {options->theta_i_deg, options->theta_o_deg})
-          if (!(theta >= 0.0 && theta <= 90.0))
-            throw UsageError("polar angle " + std::to_string(theta) + " deg is outside [0, 90]");
         const ConfiguredModel configured = configure_model(options->name, settings_from_tokens(sub.remaining()));
         const glm::dvec3 wi = direction_from_degrees(options->theta_i_deg, options->phi_i_deg);
         const glm::dvec3 wo = direction_from_degrees(options->theta_o_deg, options->phi_o_deg);

@@ -6,6 +6,7 @@
 // `gonio convergence` write as child processes of this same binary. A section that cannot be
 // produced says so and why (command missing, or its exit status and output); never silently.
 #include "cli/command.h"
+#include "cli/option_ranges.h"
 #include "fit/fit.h"
 #include "fit/fit_output.h"
 #include "fit/measurement_table.h"
@@ -387,9 +388,11 @@ CommandRegistration registration{
           ->required();
       sub.add_option("--out", options->out, "Report file (default RUN_DIR/report/report.md)");
       sub.add_option("--models", options->models, "Models to fit (as gonio fit --models; default every variant)");
-      sub.add_option("--starts", options->starts, "Fit starts per model (as gonio fit --starts)")->check(CLI::Range(1, 1000));
+      sub.add_option("--starts", options->starts, "Fit starts per model (as gonio fit --starts)")
+          ->check(integer_in(1, kMaxFitStarts));
       sub.add_flag("--no-validation", options->no_validation, "Leave out the gonio validate section");
-      sub.add_option("--validation-rays", options->validation_rays, "Rays per light position for gonio validate (default 400000)");
+      sub.add_option("--validation-rays", options->validation_rays, "Rays per light position for gonio validate (default 400000)")
+          ->check(integer_in(1, kMaxRays));
       sub.add_flag("--no-convergence", options->no_convergence, "Leave out the gonio convergence section");
       sub.add_option("--convergence-case", options->convergence_case,
                      "Case for gonio convergence (default from the sample: vcavity, flat-conductor, mirror-grating)");

@@ -1,8 +1,9 @@
 // gonio serve: the mock goniometer in the foreground, over Modbus TCP (or RTU on a serial
 // device), until SIGINT or SIGTERM. Register map: devices/REGISTERS.md.
 #include "cli/command.h"
-#include "devices/detector/tracer_backend.h"
+#include "cli/option_ranges.h"
 #include "core/conventions.h"
+#include "devices/detector/tracer_backend.h"
 #include "devices/instrument_config.h"
 #include "devices/modbus_server.h"
 
@@ -82,9 +83,9 @@ CommandRegistration registration{
           ->check(CLI::ExistingFile);
       sub.add_option("--bind", o->bind_address, "IPv4 address to listen on (default from the profile: 127.0.0.1)");
       sub.add_option("--port", o->port, "TCP port (default from the profile: 1502; 0 picks a free one)")
-          ->check(CLI::Range(0, 65535));
+          ->check(integer_in(0, 65535));
       sub.add_option("--time-scale", o->time_scale, "Simulated time per real second: 1 real time, N faster, 0 instant")
-          ->check(CLI::NonNegativeNumber);
+          ->check(number_in({0.0, 1e6}));
       sub.add_option("--rtu", o->rtu_device, "Serve Modbus RTU (8N1) on this serial device instead of TCP");
       sub.add_flag("--verbose", o->verbose, "Log every request");
       return [o] { return serve(*o); };

@@ -13,6 +13,7 @@
 // wavelength (in the order given), and bounce_energy an array of such arrays (one per k).
 // Without --material/--eta the facets are perfect mirrors (F = 1) and no Fresnel is evaluated.
 #include "cli/command.h"
+#include "cli/option_ranges.h"
 #include "cli/sample_arguments.h"
 #include "core/conventions.h"
 #include "geometry/microsurface.h"
@@ -44,13 +45,7 @@ nlohmann::json per_wavelength(const std::vector<double>& values) {
 }
 
 int run_trace(const TraceOptions& options) {
-  if (!(options.theta_i_deg >= 0.0 && options.theta_i_deg < 90.0))
-    throw UsageError("--theta-i must be in [0, 90) degrees, got " + std::to_string(options.theta_i_deg));
-  if (!std::isfinite(options.phi_i_deg)) throw UsageError("--phi-i must be finite");
-  if (options.rays == 0) throw UsageError("--rays must be at least 1");
-  if (options.max_bounces < 1) throw UsageError("--max-bounces must be at least 1, got " + std::to_string(options.max_bounces));
-  if (options.threads < 0) throw UsageError("--threads must be >= 0 (0: all cores), got " + std::to_string(options.threads));
-
+  // The options' ranges are checked as they are parsed (cli/option_ranges.h).
   tracer::TraceSettings settings;
   settings.incident_direction = direction_from_degrees(options.theta_i_deg, options.phi_i_deg);
   settings.rays = options.rays;
@@ -120,12 +115,15 @@ CommandRegistration registration{
     [](CLI::App& sub) -> Action {
       auto options = std::make_shared<TraceOptions>();
       add_sample_options(sub, options->sample);
-      sub.add_option("--theta-i", options->theta_i_deg, "Incident polar angle θi in degrees [0, 90)")->required();
-      sub.add_option("--phi-i", options->phi_i_deg, "Incident azimuth φi in degrees (default 0)");
-      sub.add_option("--rays", options->rays, "Number of rays (default 100000)");
-      sub.add_option("--max-bounces", options->max_bounces, "Depth cap; energy beyond it is reported as truncated (default 1000)");
-      sub.add_option("--threads", options->threads, "Threads (default 0: all cores)");
-      sub.add_option("--seed", options->seed, "Random seed (default 1)");
+      sub.add_option("--theta-i", options->theta_i_deg, "Incident polar angle θi in degrees [0, 90)")
+          ->required()
+          ->check(number_in(kPolarAngleDeg));
+      sub.add_option("--phi-i", options->phi_i_deg, "Incident azimuth φi in degrees (default 0)")->check(number_in(kAzimuthDeg));
+      sub.add_option("--rays", options->rays, "Number of rays (default 100000)")->check(integer_in(1, kMaxRays));
+      sub.add_option("--max-bounces", options->max_bounces, "Depth cap; energy beyond it is reported as truncated (default 1000)")
+          ->check(integer_in(1, kMaxBounces));
+      sub.add_option("--threads", options->threads, "Threads (default 0: all cores)")->check(integer_in(0, kMaxThreads));
+      sub.add_option("--seed", options->seed, "Random seed (default 1)")->check(integer_in(0, kMaxSeed));
       sub.add_flag("--json", options->json, "Print one JSON object");
       return [options] { return run_trace(*options); };
     }};

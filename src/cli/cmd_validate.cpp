@@ -2,6 +2,7 @@
 // simulated readings against the analytic truths, a Markdown report with PNG plots in --out DIR
 // (DIR/validation.md), exit status 1 when a check fails.
 #include "cli/command.h"
+#include "cli/option_ranges.h"
 #include "cli/sample_arguments.h"
 #include "validation/validate.h"
 
@@ -68,13 +69,15 @@ CommandRegistration registration{
     [](CLI::App& sub) -> Action {
       auto o = std::make_shared<ValidateOptions>();
       add_sample_options(sub, o->sample);
-      sub.add_option("--rays", o->rays, "Rays per light position (default 400000)");
-      sub.add_option("--seed", o->seed, "Random seed (default 1)");
-      sub.add_option("--threads", o->threads, "Threads (default 0: all cores)");
-      sub.add_option("--aperture", o->aperture_deg, "Detector aperture half-angle, degrees (default 2)");
+      sub.add_option("--rays", o->rays, "Rays per light position (default 400000)")->check(integer_in(1, kMaxRays));
+      sub.add_option("--seed", o->seed, "Random seed (default 1)")->check(integer_in(0, kMaxSeed));
+      sub.add_option("--threads", o->threads, "Threads (default 0: all cores)")->check(integer_in(0, kMaxThreads));
+      sub.add_option("--aperture", o->aperture_deg, "Detector aperture half-angle, degrees (0, 10] (default 2)")
+          ->check(number_in(kApertureDeg));
       sub.add_option("--out", o->out, "Output directory (default out/validation)");
       sub.add_option("--inject-error", o->inject_error,
                      "Scale the analytic side by (1 + X), to see the checks fail (testing)")
+          ->check(number_in({-1.0, 10.0}))
           ->group("");
       sub.add_flag("--json", o->json, "Print the report as one JSON object");
       return [o] { return run(*o); };

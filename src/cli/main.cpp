@@ -7,6 +7,7 @@
 #include <cstdio>
 #include <iostream>
 #include <map>
+#include <string>
 
 namespace gonio::cli {
 
@@ -37,7 +38,13 @@ int main(int argc, char** argv) {
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
-    return app.exit(e);
+    if (e.get_exit_code() == 0) return app.exit(e);  // --help, --version
+    // Bad command lines are usage errors like those the commands find: exit 2, the same form.
+    std::string name = "gonio";
+    for (auto& [sub, action] : actions)
+      if (sub->parsed()) name += " " + sub->get_name();
+    std::cerr << name << ": error: " << e.what() << "\nRun with --help for more information.\n";
+    return 2;
   }
   for (auto& [sub, action] : actions) {
     if (!sub->parsed()) continue;

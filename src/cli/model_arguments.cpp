@@ -1,5 +1,6 @@
 #include "cli/model_arguments.h"
 
+#include <cmath>
 #include <cstdlib>
 #include <stdexcept>
 
@@ -47,6 +48,7 @@ ConfiguredModel configure_model(const std::string& name, const std::map<std::str
       char* end = nullptr;
       const double value = std::strtod(text.c_str(), &end);
       if (text.empty() || *end != '\0') throw UsageError("--" + parameter + " '" + text + "' is not a number");
+      if (!std::isfinite(value)) throw UsageError("--" + parameter + " " + text + " is not a finite number");
       values[parameter] = value;
     }
     configured.parameters = configured.model->parameters_from(values);

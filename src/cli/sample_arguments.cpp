@@ -1,3 +1,4 @@
+#include "cli/option_ranges.h"
 #include "cli/sample_arguments.h"
 
 #include "materials/material.h"
@@ -8,9 +9,11 @@ void add_sample_options(CLI::App& sub, SampleArguments& arguments) {
   sub.add_option("--sample", arguments.sample, "Sample SPEC, e.g. vgroove:angle=45 (see geometry/microsurface.h)")
       ->required();
   sub.add_option("--material", arguments.material, "Material table name (configs/materials), e.g. Au");
-  sub.add_option("--wavelength", arguments.wavelengths_nm, "Wavelength(s) in nm for --material (repeatable)");
-  sub.add_option("--eta", arguments.eta, "Real part n of the facets' relative index");
-  sub.add_option("--kappa", arguments.kappa, "Imaginary part k of the facets' relative index (default 0)");
+  sub.add_option("--wavelength", arguments.wavelengths_nm, "Wavelength(s) in nm for --material (repeatable)")
+      ->check(number_in(kWavelengthNm));
+  sub.add_option("--eta", arguments.eta, "Real part n of the facets' relative index")->check(number_in(kRefractiveIndex));
+  sub.add_option("--kappa", arguments.kappa, "Imaginary part k of the facets' relative index (default 0)")
+      ->check(number_in(kExtinctionIndex));
 }
 
 FacetIndex resolve_facet_index(const SampleArguments& arguments, std::size_t max_wavelengths) {
@@ -31,11 +34,7 @@ FacetIndex resolve_facet_index(const SampleArguments& arguments, std::size_t max
     }
     index.wavelengths_nm = arguments.wavelengths_nm;
   } else if (arguments.eta) {
-    const double kappa = arguments.kappa.value_or(0.0);
-    if (!(*arguments.eta > 0.0) || !(kappa >= 0.0))
-      throw UsageError("--eta must be > 0 and --kappa >= 0, got " + std::to_string(*arguments.eta) + ", " +
-                       std::to_string(kappa));
-    index.eta.push_back({*arguments.eta, kappa});
+    index.eta.push_back({*arguments.eta, arguments.kappa.value_or(0.0)});  // ranges checked as parsed
   }
   if (index.eta.size() > max_wavelengths)
     throw UsageError("at most " + std::to_string(max_wavelengths) + " wavelengths per run");

@@ -6,6 +6,8 @@
 // Directions point *away* from the surface: ωi towards the light, ωo (= ωr) towards the detector.
 // Degrees at every interface (command line, configs, registers, output files); radians inside.
 // Wavelengths are in nanometres.
+#include "core/interval.h"
+
 #include <glm/glm.hpp>
 
 #include <cmath>
@@ -14,6 +16,13 @@
 namespace gonio {
 
 constexpr double kPi = std::numbers::pi;
+
+// The angles the interfaces accept, in degrees. θ from the normal lies in [0, 90): at 90° a
+// direction lies in the surface plane. φ and the sample rotation lie within a turn either side of
+// [0, 360), i.e. [-360, 720]; they are wrapped to [0, 360) inside, and a larger magnitude is a
+// typo (1e308 would wrap to an arbitrary angle, and the instrument's f32 registers overflow).
+inline constexpr Interval kPolarAngleDeg{0.0, 90.0, false, true};
+inline constexpr Interval kAzimuthDeg{-360.0, 720.0, false, false};
 
 constexpr double radians_from_degrees(double degrees) { return degrees * (kPi / 180.0); }
 constexpr double degrees_from_radians(double radians) { return radians * (180.0 / kPi); }
