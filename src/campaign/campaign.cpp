@@ -3,6 +3,7 @@
 #include "devices/registers.h"
 
 #include "campaign/checksum.h"
+#include "core/conventions.h"
 #include "geometry/microsurface.h"
 
 #include <fmt/format.h>
@@ -50,21 +51,11 @@ const char* type_name(const toml::node& node) {
   }
 }
 
-// A closed or half-open interval a value must lie in, and how to say so.
-struct Range {
-  double lo = -kInfinity, hi = kInfinity;
-  bool lo_open = false, hi_open = false;
-  bool contains(double x) const {
-    return std::isfinite(x) && (lo_open ? x > lo : x >= lo) && (hi_open ? x < hi : x <= hi);
-  }
-  std::string text() const {
-    auto bound = [](double v) { return std::isinf(v) ? std::string(v < 0 ? "-inf" : "inf") : fmt::format("{}", v); };
-    return fmt::format("{}{}, {}{}", lo_open ? "(" : "[", bound(lo), bound(hi), hi_open ? ")" : "]");
-  }
-};
+using Range = Interval;
 
-const Range kTheta{0.0, 90.0, false, true};
-const Range kAnyAngle{};
+const Range kTheta = kPolarAngleDeg;
+const Range kAzimuth = kAzimuthDeg;  // φ and the sample rotation
+const Range kAnyNumber{};
 const Range kPositive{0.0, kInfinity, true, false};
 
 // Validation of one parsed file: every message starts with "FILE:LINE:".
@@ -144,7 +135,7 @@ class Reader {
       const int line = int(node.source().begin.line);
       const double start = number(required(*spec, "start", line, key), key + ".start", range);
       const double stop = number(required(*spec, "stop", line, key), key + ".stop", range);
-      const double step = number(required(*spec, "step", line, key), key + ".step", kAnyAngle);
+      const double step = number(required(*spec, "step", line, key), key + ".step", kAnyNumber);
       if (step == 0.0 || (stop - start) * step < 0.0)
         fail(node, fmt::format("'{}': step {} does not lead from {} to {}", key, step, start, stop));
       const double count = std::floor((stop - start) / step + 1e-9) + 1.0;
@@ -252,9 +243,9 @@ LightPositions read_light(const Reader& reader, const toml::table& table, int li
                           const std::string& where) {
   LightPositions light;
   light.theta_i_deg = reader.values(reader.required(table, "theta_i", line, where), "theta_i", kTheta);
-  if (auto node = table.get("phi_i")) light.phi_i_deg = reader.values(*node, "phi_i", kAnyAngle);
+  if (auto node = table.get("phi_i")) light.phi_i_deg = reader.values(*node, "phi_i", kAzimuth);
   if (auto node = table.get("sample_rotation"))
-    light.sample_rotation_deg = reader.values(*node, "sample_rotation", kAnyAngle);
+    light.sample_rotation_deg = reader.values(*node, "sample_rotation", kAzimuth);
   light.wavelengths_nm = sample.wavelengths_nm;
   if (auto node = table.get("wavelength_nm")) light.wavelengths_nm = reader.values(*node, "wavelength_nm", kPositive);
   return light;
@@ -265,7 +256,7 @@ const Range& axis_range(AxisKind axis) {
     case AxisKind::ThetaI:
     case AxisKind::ThetaR: return kTheta;
     case AxisKind::Wavelength: return kPositive;
-    default: return kAnyAngle;
+    default: return kAzimuth;
   }
 }
 
@@ -312,9 +303,9 @@ ListScan read_list(const Reader& reader, const toml::table& table, int line, con
     Geometry g;
     g.theta_i_deg = reader.number(reader.required(point, "theta_i", point_line, "a list point"), "theta_i", kTheta);
     g.theta_r_deg = reader.number(reader.required(point, "theta_r", point_line, "a list point"), "theta_r", kTheta);
-    g.phi_i_deg = reader.optional_number(point, "phi_i", kAnyAngle).value_or(0.0);
-    g.phi_r_deg = reader.optional_number(point, "phi_r", kAnyAngle).value_or(180.0);
-    g.sample_rotation_deg = reader.optional_number(point, "sample_rotation", kAnyAngle).value_or(0.0);
+    g.phi_i_deg = reader.optional_number(point, "phi_i", kAzimuth).value_or(0.0);
+    g.phi_r_deg = reader.optional_number(point, "phi_r", kAzimuth).value_or(180.0);
+    g.sample_rotation_deg = reader.optional_number(point, "sample_rotation", kAzimuth).value_or(0.0);
     // Without wavelength_nm the point is measured at each of the sample's wavelengths.
     if (auto wavelength = reader.optional_number(point, "wavelength_nm", kPositive)) {
       g.wavelength_nm = *wavelength;

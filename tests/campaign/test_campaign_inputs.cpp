@@ -1,0 +1,41 @@
+// Hostile or careless campaign files: absurd angles are errors at their line, not a wrong geometry.
+#include "campaign/campaign.h"
+
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+namespace gonio::campaign {
+namespace {
+
+using ::testing::HasSubstr;
+using ::testing::StartsWith;
+
+const std::string kSample = "rays_per_point = 10\n[sample]\nspec = \"flat\"\n";  // lines 1-3
+
+std::string error_of(const std::string& text, const std::string& file = "inputs.toml") {
+  try {
+    parse_campaign(text, file);
+  } catch (const std::runtime_error& error) {
+    return error.what();
+  }
+  return "parsed without error";
+}
+
+TEST(CampaignInputs, AzimuthsBeyondATurnEitherSideAreErrorsWithTheirLine) {
+  EXPECT_THAT(error_of(kSample + "[[scan]]\ntype = \"in-plane\"\ntheta_i = 30\nphi_i = 1e308\n"),
+              StartsWith("inputs.toml:7: 'phi_i' = 1e+308 is out of range [-360, 720]"));
+  EXPECT_THAT(error_of(kSample + "[[scan]]\ntype = \"grid\"\ntheta_i = 30\ntheta_r = 10\nphi_r = [0, -400]\n"),
+              StartsWith("inputs.toml:8: 'phi_r' = -400 is out of range [-360, 720]"));
+  EXPECT_THAT(error_of(kSample + "[[scan]]\ntype = \"list\"\npoints = [{theta_i = 1, theta_r = 2, sample_rotation = 1e9}]\n"),
+              StartsWith("inputs.toml:6: 'sample_rotation' = 1000000000 is out of range [-360, 720]"));
+  EXPECT_THAT(error_of(kSample + "[[scan]]\ntype = \"in-plane\"\ntheta_i = nan\n"),
+              StartsWith("inputs.toml:6: 'theta_i' = nan is out of range [0, 90)"));
+  EXPECT_THAT(error_of(kSample + "[[scan]]\ntype = \"in-plane\"\ntheta_i = 30\nphi_i = inf\n"),
+              StartsWith("inputs.toml:7: 'phi_i' = inf is out of range"));
+  // The edges of the range are allowed.
+  EXPECT_EQ(error_of(kSample + "[[scan]]\ntype = \"grid\"\ntheta_i = 30\ntheta_r = 10\nphi_r = [-360, 720]\n"),
+            "parsed without error");
+}
+
+}  // namespace
+}  // namespace gonio::campaign
