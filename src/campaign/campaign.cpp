@@ -11,6 +11,7 @@
 #include <toml++/toml.h>
 
 #include <algorithm>
+#include <cctype>
 #include <cmath>
 #include <limits>
 #include <set>
@@ -35,6 +36,7 @@ namespace {
 
 constexpr double kInfinity = std::numeric_limits<double>::infinity();
 constexpr std::size_t kMaxAxisValues = 100000;  // a {start, stop, step} range longer than this is a typo
+constexpr std::size_t kMaxNameLength = 100;      // a campaign's name: a directory name
 
 const char* type_name(const toml::node& node) {
   switch (node.type()) {
@@ -171,6 +173,19 @@ nlohmann::json json_from_toml(const toml::node& node) {
   std::ostringstream text;  // dates and times: their TOML spelling
   node.visit([&](auto&& value) { text << value; });
   return text.str();
+}
+
+// Why `name` cannot be a directory of its own under out/, or nothing. Only [A-Za-z0-9._-], no
+// leading dot, no "..": the default output directory is out/<name>, and "../../x" would leave it.
+std::optional<std::string> unsafe_name_reason(const std::string& name) {
+  if (name.empty()) return "it is empty";
+  if (name.size() > kMaxNameLength) return fmt::format("it is longer than {} characters", kMaxNameLength);
+  if (name.front() == '.') return "it starts with '.'";
+  if (name.find("..") != std::string::npos) return "it contains '..'";
+  for (char c : name)
+    if (!(std::isalnum(static_cast<unsigned char>(c)) || c == '.' || c == '_' || c == '-'))
+      return fmt::format("'{}' is not one of A-Z a-z 0-9 . _ -", c);
+  return std::nullopt;
 }
 
 const std::set<std::string> kMaterials{"Au", "Ag", "Cu", "Al", "none"};
@@ -448,7 +463,17 @@ Campaign parse_campaign(const std::string& text, const std::filesystem::path& fi
   campaign.file = file;
   campaign.file_sha256 = sha256_hex(text);
   campaign.name = file.stem().string();
-  if (auto name = root.get("name")) campaign.name = reader.string(*name, "name");
+  if (auto name = root.get("name")) {
+    campaign.name = reader.string(*name, "name");
+    if (auto why = unsafe_name_reason(campaign.name))
+      reader.fail(*name, fmt::format("name '{}' cannot be a directory name: {} (use A-Z a-z 0-9 . _ -, no leading "
+                                     "dot, no '..', at most {} characters)",
+                                     campaign.name, *why, kMaxNameLength));
+  } else if (auto why = unsafe_name_reason(campaign.name)) {
+    reader.fail(1, fmt::format("the campaign's name defaults to the file's stem '{}', which cannot be a directory "
+                               "name: {}; set name = \"...\" (A-Z a-z 0-9 . _ -)",
+                               campaign.name, *why));
+  }
   campaign.rays_per_point =
       std::uint64_t(reader.integer(reader.required(root, "rays_per_point", 1, "the campaign"), "rays_per_point", 1,
                                    0xFFFFFFFFll));

@@ -1,4 +1,5 @@
-// Hostile or careless campaign files: absurd angles are errors at their line, not a wrong geometry.
+// Hostile or careless campaign files: absurd angles and names that would leave the output
+// directory are errors at their line, not a wrong geometry or a write elsewhere.
 #include "campaign/campaign.h"
 
 #include <gmock/gmock.h>
@@ -35,6 +36,21 @@ TEST(CampaignInputs, AzimuthsBeyondATurnEitherSideAreErrorsWithTheirLine) {
   // The edges of the range are allowed.
   EXPECT_EQ(error_of(kSample + "[[scan]]\ntype = \"grid\"\ntheta_i = 30\ntheta_r = 10\nphi_r = [-360, 720]\n"),
             "parsed without error");
+}
+
+TEST(CampaignInputs, NamesThatCannotBeADirectoryAreErrorsWithTheirLine) {
+  for (const char* name : {"../../x", "a/b", "..", ".hidden", "x..y", "", "tab\there", "name with spaces"}) {
+    const std::string error = error_of("rays_per_point = 10\nname = \"" + std::string(name) + "\"\n[sample]\nspec = \"flat\"\n"
+                                       "[[scan]]\ntype = \"in-plane\"\ntheta_i = 30\n");
+    EXPECT_THAT(error, StartsWith("inputs.toml:2: name '")) << name;
+    EXPECT_THAT(error, HasSubstr("cannot be a directory name")) << name;
+  }
+  EXPECT_THAT(error_of("rays_per_point = 10\nname = \"" + std::string(101, 'a') + "\"\n"), HasSubstr("longer than 100"));
+  EXPECT_EQ(error_of("name = \"Gold_v2.1-final\"\n" + kSample + "[[scan]]\ntype = \"in-plane\"\ntheta_i = 30\n"),
+            "parsed without error");
+  // The default name, the file's stem, is checked the same way.
+  EXPECT_THAT(error_of(kSample + "[[scan]]\ntype = \"in-plane\"\ntheta_i = 30\n", "dir/my campaign.toml"),
+              StartsWith("dir/my campaign.toml:1: the campaign's name defaults to the file's stem 'my campaign'"));
 }
 
 }  // namespace
