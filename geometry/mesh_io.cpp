@@ -5,9 +5,12 @@
 #include "geometry/mesh_io.h"
 
 #include <algorithm>
+#include <array>
 #include <cctype>
 #include <cmath>
+#include <cstdlib>
 #include <filesystem>
+#include <fstream>
 #include <limits>
 #include <sstream>
 #include <stdexcept>
@@ -89,6 +92,102 @@ void check_matching_borders(const std::string& name, const BorderProfile& a, con
   check(b, b_label, a, a_label);
 }
 
+// The vertices of a text mesh file, read before OpenMesh reads it. OpenMesh's text readers parse
+// numbers with iostream, which cannot read "nan" or "inf": they drop such a vertex and the faces
+// that use it (OBJ), or read 0 and lose their place in the file (OFF), and say so only on stderr.
+// strtod reads both, so a non-finite or unreadable coordinate is an error here, naming the vertex.
+class TextVertexCheck {
+ public:
+  explicit TextVertexCheck(std::string path) : path_(std::move(path)) {}
+
+  void check(MeshFormat format) {
+    std::ifstream in(path_, std::ios::binary);
+    std::string line;
+    // A binary file is OpenMesh's to read (it reads float bits, so validate_mesh sees a NaN).
+    if (format == MeshFormat::Ply) check_ply(in);
+    if (format == MeshFormat::Off) check_off(in);
+    while (format == MeshFormat::Obj && next_line(in, line))
+      if (line.size() > 1 && line[0] == 'v' && std::isspace(static_cast<unsigned char>(line[1])))
+        check_vertex(fields(line.substr(1)), {0, 1, 2});
+    // ASCII STL: "vertex x y z" per corner; the corners become vertices in this order.
+    while (format == MeshFormat::Stl && next_line(in, line))
+      if (line.rfind("vertex", 0) == 0 && line.size() > 6 && std::isspace(static_cast<unsigned char>(line[6])))
+        check_vertex(fields(line.substr(6)), {0, 1, 2});
+  }
+
+ private:
+  // The next line, without leading blanks; comments and empty lines skipped.
+  bool next_line(std::istream& in, std::string& line) {
+    while (std::getline(in, line)) {
+      ++line_number_;
+      line.erase(0, line.find_first_not_of(" \t\r"));
+      if (!line.empty() && line[0] != '#') return true;
+    }
+    return false;
+  }
+
+  static std::vector<std::string> fields(const std::string& text) {
+    std::istringstream stream(text);
+    std::vector<std::string> out;
+    for (std::string field; stream >> field;) out.push_back(field);
+    return out;
+  }
+
+  void check_vertex(const std::vector<std::string>& values, const std::array<std::size_t, 3>& xyz) {
+    const std::size_t index = vertex_index_++;
+    const std::string where = "mesh file " + path_ + ": vertex " + std::to_string(index) + " (line " +
+                              std::to_string(line_number_) + ")";
+    glm::dvec3 p(0.0);
+    for (int axis = 0; axis < 3; ++axis) {
+      if (xyz[axis] >= values.size()) throw std::runtime_error(where + " has fewer than 3 coordinates");
+      const std::string& text = values[xyz[axis]];
+      char* end = nullptr;
+      p[axis] = std::strtod(text.c_str(), &end);
+      if (*end != '\0') throw std::runtime_error(where + ": '" + text + "' is not a number");
+    }
+    if (!std::isfinite(p.x) || !std::isfinite(p.y) || !std::isfinite(p.z))
+      throw std::runtime_error(where + " has a non-finite coordinate " + point_text(p));
+  }
+
+  // OFF: a header line, then "vertices faces edges", then one vertex per line.
+  void check_off(std::istream& in) {
+    std::string line;
+    if (!next_line(in, line) || line.find("BINARY") != std::string::npos) return;
+    std::vector<std::string> counts = fields(line);
+    counts.erase(counts.begin());  // "OFF" (the counts may follow on the same line)
+    if (counts.empty() && next_line(in, line)) counts = fields(line);
+    const std::size_t vertices = counts.empty() ? 0 : std::strtoull(counts[0].c_str(), nullptr, 10);
+    for (std::size_t v = 0; v < vertices && next_line(in, line); ++v) check_vertex(fields(line), {0, 1, 2});
+  }
+
+  // ASCII PLY: the header names the vertex properties; the vertices are the first lines after it.
+  void check_ply(std::istream& in) {
+    std::string line;
+    bool ascii = false, in_vertex = false;
+    std::size_t vertices = 0, property = 0;
+    std::array<std::size_t, 3> xyz{0, 1, 2};
+    while (next_line(in, line) && line.rfind("end_header", 0) != 0) {
+      const std::vector<std::string> words = fields(line);
+      if (words.size() >= 2 && words[0] == "format") ascii = words[1] == "ascii";
+      if (words.size() >= 3 && words[0] == "element") {
+        in_vertex = words[1] == "vertex";
+        if (in_vertex) vertices = std::strtoull(words[2].c_str(), nullptr, 10);
+      }
+      if (in_vertex && !words.empty() && words[0] == "property") {
+        const std::string& name = words.back();
+        if (name == "x" || name == "y" || name == "z") xyz[std::size_t(name[0] - 'x')] = property;
+        ++property;
+      }
+    }
+    if (!ascii) return;
+    for (std::size_t v = 0; v < vertices && next_line(in, line); ++v) check_vertex(fields(line), xyz);
+  }
+
+  std::string path_;
+  int line_number_ = 0;
+  std::size_t vertex_index_ = 0;
+};
+
 }  // namespace
 
 MeshFormat mesh_format_of(const std::string& path) {
@@ -102,9 +201,10 @@ MeshFormat mesh_format_of(const std::string& path) {
 }
 
 TriMesh read_mesh_file(const std::string& path) {
-  mesh_format_of(path);
+  const MeshFormat format = mesh_format_of(path);
   std::error_code error;
   if (!std::filesystem::is_regular_file(path, error)) throw std::runtime_error("mesh file " + path + ": not found");
+  TextVertexCheck(path).check(format);
   TriMesh mesh;
   OpenMesh::IO::Options options;
   const QuietOpenMeshLog quiet;

@@ -7,8 +7,9 @@
 // to float precision (2^-24 relative); the tracer rounds to float anyway, and equal doubles (the
 // matching borders of a periodic tile) stay equal. Reading STL, OpenMesh merges the triangle
 // soup's identical corners into shared vertices, so a mesh written as STL comes back connected.
-// OpenMesh's text readers cannot parse "nan"/"inf": they drop such a vertex and its faces (with
-// a message on stderr), so a non-finite coordinate is seen here only from binary files.
+// OpenMesh's text readers cannot parse "nan"/"inf" (they drop such a vertex and its faces, with a
+// message on stderr only), so read_mesh_file reads a text file's vertices itself first and refuses
+// a non-finite or unreadable coordinate, naming the file, the vertex index, its line and value.
 #include "geometry/mesh.h"
 
 #include <glm/glm.hpp>
@@ -24,7 +25,9 @@ enum class MeshFormat { Obj, Ply, Stl, Off };
 MeshFormat mesh_format_of(const std::string& path);
 
 // Reads a mesh (face normals computed). Throws std::runtime_error "mesh file PATH: ..." if the file
-// does not exist, cannot be parsed, or has no faces; std::invalid_argument for an unknown extension.
+// does not exist, cannot be parsed, has a vertex with a non-finite coordinate ("vertex 4 (line 5)
+// has a non-finite coordinate (0.5, 0.5, nan)"), or has no faces; std::invalid_argument for an
+// unknown extension.
 TriMesh read_mesh_file(const std::string& path);
 
 // Writes `mesh`; throws std::runtime_error naming the path if OpenMesh cannot write it.

@@ -112,8 +112,7 @@ TEST_F(MeshFiles, FileNotFoundAndUnknownExtension) {
 }
 
 TEST_F(MeshFiles, NonFiniteCoordinate) {
-  // Binary PLY: a NaN is just 4 bytes. (OpenMesh's text readers cannot parse "nan" at all: they
-  // drop the vertex and its faces, which the import then reports as "no faces".)
+  // Binary PLY: a NaN is just 4 bytes (text files: TextNonFiniteVertexIsRefusedNotDropped).
   const std::string file = path("nan.ply");
   {
     std::ofstream out(file, std::ios::binary);
@@ -134,8 +133,35 @@ TEST_F(MeshFiles, NonFiniteCoordinate) {
   TriMesh mesh = make_microsurface("flat").mesh;
   mesh.point(TriMesh::VertexHandle(2))[2] = std::numeric_limits<double>::infinity();
   EXPECT_THROW(validate_mesh(mesh, "in memory", {}), std::runtime_error);
-  const std::string text_file = write_text("nan.obj", "v nan 0 0\nv 1 0 0\nv 1 1 0\nf 1 2 3\n");
-  EXPECT_THAT(import_error("mesh:" + text_file), HasSubstr("no faces"));
+}
+
+TEST_F(MeshFiles, TextNonFiniteVertexIsRefusedNotDropped) {
+  // A square of two faces and a third face on vertex 4, whose z is not finite: OpenMesh alone
+  // drops that face (or, in OFF, reads 0 and loses its place) and the rest imports silently.
+  struct Case {
+    std::string name, text, message;
+  };
+  const std::vector<Case> cases{
+      {"nan.obj", "v 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\n# apex\nv 2 2 nan\nf 1 2 3\nf 1 3 4\nf 2 5 3\n",
+       "vertex 4 (line 6) has a non-finite coordinate (2, 2, nan)"},
+      {"inf.off", "OFF\n5 3 0\n0 0 0\n1 0 0\n1 1 0\n0 1 0\n2 2 inf\n3 0 1 2\n3 0 2 3\n3 1 4 2\n",
+       "vertex 4 (line 7) has a non-finite coordinate (2, 2, inf)"},
+      {"nan.ply",
+       "ply\nformat ascii 1.0\nelement vertex 5\nproperty float x\nproperty float y\nproperty float z\n"
+       "element face 3\nproperty list uchar int vertex_indices\nend_header\n"
+       "0 0 0\n1 0 0\n1 1 0\n0 1 0\n2 2 -nan\n3 0 1 2\n3 0 2 3\n3 1 4 2\n",
+       "vertex 4 (line 14) has a non-finite coordinate (2, 2, "},
+      {"nan.stl",
+       "solid s\nfacet normal 0 0 1\nouter loop\nvertex 0 0 0\nvertex 1 0 0\nvertex 1 1 0\nendloop\nendfacet\n"
+       "facet normal 0 0 1\nouter loop\nvertex 0 0 0\nvertex 1 1 0\nvertex 0 1 nan\nendloop\nendfacet\nendsolid s\n",
+       "vertex 5 (line 13) has a non-finite coordinate (0, 1, nan)"},
+      {"word.obj", "v 0 0 0\nv 1 0 zero\nv 1 1 0\nf 1 2 3\n", "vertex 1 (line 2): 'zero' is not a number"},
+  };
+  for (const Case& bad : cases) {
+    const std::string file = write_text(bad.name, bad.text);
+    const std::string error = import_error("mesh:" + file);
+    EXPECT_THAT(error, HasSubstr("mesh file " + file + ": " + bad.message)) << bad.name;
+  }
 }
 
 TEST_F(MeshFiles, DegenerateTriangle) {
