@@ -271,7 +271,12 @@ void trace_block(const RunContext& run, const Facets& facets, std::uint64_t firs
   // at the same offset from the point it aims at: computed once, not per ray.
   const bool common_start = !target.frame_per_ray && !settings.incident_direction_per_ray;
   const glm::dvec3 common_direction = glm::normalize(target.frame.scene_from_sample * run.towards_surface_sample);
-  const glm::dvec3 common_offset = common_direction * ((scene.start_height() - upper.z) / common_direction.z);
+  // The plane the entry points lie on. A finite mesh's beam fills its bounding rectangle on the
+  // sample plane, the box's floor: aimed at the box's top instead, an oblique beam lands h·tan θi
+  // beside the floor, and misses a mesh taller than its width / tan θi almost entirely. A periodic
+  // tile's entry points are uniform over the tile at any height; its top keeps the starts short.
+  const double aim_z = periodic ? upper.z : lower.z;
+  const glm::dvec3 common_offset = common_direction * ((scene.start_height() - aim_z) / common_direction.z);
 
   enum class Fate { Escaped, Missed, FellThrough, Truncated };
   std::array<double, kMaxWavelengths> weights;
@@ -355,11 +360,12 @@ void trace_block(const RunContext& run, const Facets& facets, std::uint64_t firs
         const double jitter_x = random.uniform();
         entry = run.strata.point(ray, {jitter_x, random.uniform()});
       }
-      // The beam is infinite for a periodic tile (entry points uniform over the tile) and covers
-      // the mesh's bounding box otherwise. The ray starts above the entry point, on its way to it.
-      const glm::dvec3 aim(lower.x + entry.x * (upper.x - lower.x), lower.y + entry.y * (upper.y - lower.y), upper.z);
+      // The beam is infinite for a periodic tile (entry points uniform over the tile) and fills the
+      // mesh's bounding rectangle on its floor otherwise. The ray starts above every vertex, on its
+      // way to the entry point (beside the box, for a finite mesh under an oblique beam).
+      const glm::dvec3 aim(lower.x + entry.x * (upper.x - lower.x), lower.y + entry.y * (upper.y - lower.y), aim_z);
       glm::dvec3& point = start.point;
-      point = aim + (common_start ? common_offset : direction * ((scene.start_height() - upper.z) / direction.z));
+      point = aim + (common_start ? common_offset : direction * ((scene.start_height() - aim_z) / direction.z));
       if (periodic) move_into_tile(point);
       start.t_exit = box_exit(point, direction, start.exit);
       first_queries[i] = make_query(point, direction, 0.0, start.t_exit, start.exit);

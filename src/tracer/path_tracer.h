@@ -87,8 +87,9 @@ struct TraceSettings {
   // Complex relative index η = n + ik of the facets, one per wavelength. Empty: perfect mirrors,
   // F = 1 (no Fresnel evaluation at all). At most kMaxWavelengths entries.
   std::vector<std::complex<double>> eta;
-  // Where ray `ray` meets the top plane of the tile (periodic: z = z_max over the tile; finite
-  // mesh: the top of its bounding box), as a point of the unit square [0,1)² over that tile/box.
+  // Where ray `ray` is aimed, as a point of the unit square [0,1)² over the tile or box: periodic,
+  // the top plane of the tile (z = z_max); finite mesh, the floor of its bounding box (the sample
+  // plane, where the beam fills the sample's rectangle, however tall the mesh).
   // Default (unset): the jittered strata of default_entry_strata, in ray order.
   // The measurement may plug in its own (e.g. scrambled Sobol) points here.
   std::function<glm::dvec2(std::uint64_t ray, RayRandomStream& random)> entry_point;
