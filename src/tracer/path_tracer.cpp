@@ -624,7 +624,7 @@ void trace_block(const RunContext& run, const Facets& facets, std::uint64_t firs
         // registers; each wavelength's sum still runs path by path, bounce by bounce.
         path_weights.resize(chunk_rays * wavelengths);
         for (std::size_t w = 0; w < wavelengths; ++w) {
-          const double* reflectance = &reflectances[w * count];
+          const double* reflectance = reflectances.data() + w * count;  // no element when no path bounced
           double absorbed = tally.absorbed[w];
           for (std::size_t i = 0; i < chunk_rays; ++i) {
             double weight = 1.0;
