@@ -311,8 +311,18 @@ RunSummary run_campaign(const Campaign& campaign, const RunOptions& options) {
   }
 
   // Outputs always come from the journal on disk: what is there is what was durably measured.
-  const JournalContents written = load_journal(journal_path);
-  const OutputReport report = write_outputs(summary.output_directory, campaign, plan, written, outcome);
+  OutputReport report;
+  try {
+    const JournalContents written = load_journal(journal_path);
+    report = write_outputs(summary.output_directory, campaign, plan, written, outcome);
+  } catch (const std::exception& e) {
+    if (outcome.exit_status != "fail") throw;
+    // The run failed first (a journal write on a full disk, say), and the outputs then failed too,
+    // most likely for the same reason: the first failure is the one to report, this one beside it.
+    summary.exit_status = outcome.exit_status;
+    summary.reason = fmt::format("{}; then the outputs could not be written either: {}", outcome.reason, e.what());
+    return summary;
+  }
   summary.plots = report.plots.pngs;
   summary.merl_binary = report.merl_binary;
   summary.merl_measured_cells = report.merl_measured_cells;

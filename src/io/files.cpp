@@ -22,12 +22,20 @@ void write_file_atomically(const std::filesystem::path& file, std::string_view c
     if (n < 0) {
       const int error = errno;
       ::close(fd);
+      ::unlink(temporary.c_str());  // no half-written temporary left behind
       throw std::runtime_error(fmt::format("{}: write failed: {}", temporary.string(), std::strerror(error)));
     }
     written += std::size_t(n);
   }
-  if (::fsync(fd) != 0 || ::close(fd) != 0)
-    throw std::runtime_error(fmt::format("{}: fsync failed: {}", temporary.string(), std::strerror(errno)));
+  const bool synced = ::fsync(fd) == 0;
+  const int sync_error = errno;
+  const bool closed = ::close(fd) == 0;  // closed whatever fsync said
+  if (!synced || !closed) {
+    const int error = synced ? errno : sync_error;
+    ::unlink(temporary.c_str());
+    throw std::runtime_error(fmt::format("{}: {} failed: {}", temporary.string(), synced ? "close" : "fsync",
+                                         std::strerror(error)));
+  }
   std::filesystem::rename(temporary, file);
   const std::filesystem::path directory = file.parent_path().empty() ? "." : file.parent_path();
   const int dir_fd = ::open(directory.c_str(), O_RDONLY | O_DIRECTORY);
