@@ -181,13 +181,15 @@ Journal Journal::create(const std::filesystem::path& file, JournalHeader header)
   return journal;
 }
 
-Journal Journal::resume(const std::filesystem::path& file, const std::string& campaign_sha256,
-                        JournalContents& contents) {
+Journal Journal::resume(const std::filesystem::path& file, const std::filesystem::path& campaign_file,
+                        const std::string& campaign_sha256, JournalContents& contents) {
   contents = load_journal(file);
   if (contents.header.campaign_sha256 != campaign_sha256)
     throw std::runtime_error(fmt::format(
-        "{}: journal belongs to a different campaign file (journal sha256 {}, campaign {} has {}); refusing to resume",
-        file.string(), contents.header.campaign_sha256, contents.header.campaign_file, campaign_sha256));
+        "{}: the campaign file given, {} (sha256 {}), is not the one this journal was written for, {} (sha256 {}): "
+        "their contents differ; refusing to resume (--out starts a new run elsewhere)",
+        file.string(), campaign_file.string(), campaign_sha256, contents.header.campaign_file,
+        contents.header.campaign_sha256));
   const int fd = ::open(file.c_str(), O_WRONLY | O_APPEND | O_CLOEXEC);
   if (fd < 0) fail_errno("cannot open journal", file);
   Journal journal(file, fd);

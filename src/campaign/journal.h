@@ -64,11 +64,12 @@ class Journal {
  public:
   // A new journal for a campaign; refuses to overwrite an existing file.
   static Journal create(const std::filesystem::path& file, JournalHeader header);
-  // Reopens an existing journal to continue it: refuses (std::runtime_error) one whose campaign
+  // Reopens an existing journal to continue it: refuses (std::runtime_error naming the journal,
+  // the campaign file it was written for, `campaign_file` and both hashes) one whose campaign
   // hash differs from `campaign_sha256`, and truncates a torn last line. `contents` receives
   // what it already holds.
-  static Journal resume(const std::filesystem::path& file, const std::string& campaign_sha256,
-                        JournalContents& contents);
+  static Journal resume(const std::filesystem::path& file, const std::filesystem::path& campaign_file,
+                        const std::string& campaign_sha256, JournalContents& contents);
 
   Journal(Journal&& other) noexcept;
   Journal& operator=(Journal&& other) noexcept;

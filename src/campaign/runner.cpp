@@ -222,7 +222,7 @@ RunSummary run_campaign(const Campaign& campaign, const RunOptions& options) {
   JournalContents contents;
   std::optional<Journal> journal;
   if (options.resume && std::filesystem::exists(journal_path)) {
-    journal.emplace(Journal::resume(journal_path, campaign.file_sha256, contents));
+    journal.emplace(Journal::resume(journal_path, campaign.file, campaign.file_sha256, contents));
     if (contents.torn_tail) summary.warnings.push_back("journal: " + *contents.torn_tail);
   } else {
     if (std::filesystem::exists(journal_path))

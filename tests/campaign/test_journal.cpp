@@ -116,7 +116,7 @@ TEST_F(JournalTest, TornLastLineIsIgnoredReportedAndCutOnResume) {
   // A SIGKILL in the middle of the third write: half a line, no newline.
   {
     JournalContents ignored;
-    Journal journal = Journal::resume(file_, h.campaign_sha256, ignored);
+    Journal journal = Journal::resume(file_, "c.toml", h.campaign_sha256, ignored);
     journal.append(result(2));
   }
   const std::string with_third = read();
@@ -130,7 +130,7 @@ TEST_F(JournalTest, TornLastLineIsIgnoredReportedAndCutOnResume) {
   // Resuming cuts the torn line so the next append starts on a clean line.
   JournalContents contents;
   {
-    Journal journal = Journal::resume(file_, h.campaign_sha256, contents);
+    Journal journal = Journal::resume(file_, "c.toml", h.campaign_sha256, contents);
     EXPECT_EQ(read(), complete);
     journal.append(result(2));
   }
@@ -194,10 +194,11 @@ TEST_F(JournalTest, ResumeRefusesAnotherCampaign) {
   Journal::create(file_, header());
   JournalContents contents;
   try {
-    Journal::resume(file_, std::string(64, 'b'), contents);
+    Journal::resume(file_, "other.toml", std::string(64, 'b'), contents);
     FAIL() << "resumed a journal of another campaign";
   } catch (const std::runtime_error& error) {
-    EXPECT_THAT(error.what(), HasSubstr("different campaign"));
+    EXPECT_THAT(error.what(), HasSubstr(file_.string() + ": the campaign file given, other.toml (sha256 bbbb"));
+    EXPECT_THAT(error.what(), HasSubstr("is not the one this journal was written for, " + header().campaign_file));
   }
 }
 

@@ -142,7 +142,7 @@ TEST_F(OutputsTest, ResumedRunWritesTheSameFilesAsAnUninterruptedOne) {
   std::ofstream(killed, std::ios::binary | std::ios::trunc) << bytes;
   for (std::size_t stop_after : {std::size_t(4), SIZE_MAX}) {
     JournalContents done;
-    Journal journal = Journal::resume(killed, campaign_.file_sha256, done);
+    Journal journal = Journal::resume(killed, campaign_.file, campaign_.file_sha256, done);
     run_points(journal, done, stop_after);
   }
   const JournalContents resumed_contents = load_journal(killed);
