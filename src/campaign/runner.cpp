@@ -9,6 +9,7 @@
 #include "materials/material.h"
 
 #include <fmt/format.h>
+#include <fmt/ranges.h>
 
 #include <algorithm>
 #include <chrono>
@@ -185,6 +186,28 @@ nlohmann::json measure_reference(const Campaign& campaign, const Plan& plan, con
           {"time_unix_s", now_unix_s()}};
 }
 
+// The points to measure (not skipped by the guard), in the runner's order: light position by
+// light position, the order the journal records them in.
+std::vector<std::pair<const LightPosition*, std::size_t>> run_order(const Plan& plan) {
+  std::vector<std::pair<const LightPosition*, std::size_t>> order;
+  for (const LightPosition& light : plan.light_positions)
+    for (std::size_t index : light.points)
+      if (!plan.points[index].skip_reason) order.emplace_back(&light, index);
+  return order;
+}
+
+// Points missing from a journal although a point after them in the run's order is recorded: a
+// line was deleted or lost (an interrupted run leaves no such gap, only a missing tail).
+std::vector<std::size_t> journal_gap(const Plan& plan, const JournalContents& contents) {
+  const auto order = run_order(plan);
+  std::size_t end = order.size();  // one past the last recorded point
+  while (end > 0 && !contents.results.count(order[end - 1].second)) --end;
+  std::vector<std::size_t> missing;
+  for (std::size_t k = 0; k < end; ++k)
+    if (!contents.results.count(order[k].second)) missing.push_back(order[k].second);
+  return missing;
+}
+
 }  // namespace
 
 void validate_campaign_against_instrument(const Campaign& campaign, const Plan& plan) {
@@ -233,6 +256,15 @@ RunSummary run_campaign(const Campaign& campaign, const RunOptions& options) {
     journal.emplace(Journal::create(journal_path, contents.header));
   }
   summary.already_done = contents.results.size();
+  if (const auto missing = journal_gap(plan, contents); !missing.empty()) {
+    constexpr std::size_t kListed = 10;
+    const std::vector<std::size_t> listed(missing.begin(), missing.begin() + std::min(missing.size(), kListed));
+    summary.warnings.push_back(fmt::format(
+        "{}: the journal has a gap: {} point{} before its last recorded one {} missing (point index {}{}; a deleted "
+        "or lost line?); measuring {} again",
+        journal_path.string(), missing.size(), missing.size() == 1 ? "" : "s", missing.size() == 1 ? "is" : "are",
+        fmt::join(listed, ", "), missing.size() > kListed ? ", ..." : "", missing.size() == 1 ? "it" : "them"));
+  }
 
   RunOutcome outcome;
   try {
@@ -255,11 +287,10 @@ RunSummary run_campaign(const Campaign& campaign, const RunOptions& options) {
       client.home(kMoveTimeout);
     });
 
-    // What is left to measure, in the runner's order: light position by light position.
+    // What is left to measure, in the runner's order.
     std::vector<std::pair<const LightPosition*, std::size_t>> pending;
-    for (const LightPosition& light : plan.light_positions)
-      for (std::size_t index : light.points)
-        if (!plan.points[index].skip_reason && !contents.results.count(index)) pending.emplace_back(&light, index);
+    for (const auto& [light, index] : run_order(plan))
+      if (!contents.results.count(index)) pending.emplace_back(light, index);
 
     const std::size_t to_measure = plan.measured_count();
     std::size_t done = summary.already_done;
