@@ -1,6 +1,7 @@
 // Hostile or careless campaign files: absurd angles and names that would leave the output
 // directory are errors at their line, not a wrong geometry or a write elsewhere.
 #include "campaign/campaign.h"
+#include "common/campaign_error.h"
 
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
@@ -14,12 +15,7 @@ using ::testing::StartsWith;
 const std::string kSample = "rays_per_point = 10\n[sample]\nspec = \"flat\"\n";  // lines 1-3
 
 std::string error_of(const std::string& text, const std::string& file = "inputs.toml") {
-  try {
-    parse_campaign(text, file);
-  } catch (const std::runtime_error& error) {
-    return error.what();
-  }
-  return "parsed without error";
+  return gonio::testing::campaign_parse_error(text, file);
 }
 
 TEST(CampaignInputs, AzimuthsBeyondATurnEitherSideAreErrorsWithTheirLine) {
@@ -35,7 +31,7 @@ TEST(CampaignInputs, AzimuthsBeyondATurnEitherSideAreErrorsWithTheirLine) {
               StartsWith("inputs.toml:7: 'phi_i' = inf is out of range"));
   // The edges of the range are allowed.
   EXPECT_EQ(error_of(kSample + "[[scan]]\ntype = \"grid\"\ntheta_i = 30\ntheta_r = 10\nphi_r = [-360, 720]\n"),
-            "parsed without error");
+            "(no error)");
 }
 
 TEST(CampaignInputs, NamesThatCannotBeADirectoryAreErrorsWithTheirLine) {
@@ -47,7 +43,7 @@ TEST(CampaignInputs, NamesThatCannotBeADirectoryAreErrorsWithTheirLine) {
   }
   EXPECT_THAT(error_of("rays_per_point = 10\nname = \"" + std::string(101, 'a') + "\"\n"), HasSubstr("longer than 100"));
   EXPECT_EQ(error_of("name = \"Gold_v2.1-final\"\n" + kSample + "[[scan]]\ntype = \"in-plane\"\ntheta_i = 30\n"),
-            "parsed without error");
+            "(no error)");
   // The default name, the file's stem, is checked the same way.
   EXPECT_THAT(error_of(kSample + "[[scan]]\ntype = \"in-plane\"\ntheta_i = 30\n", "dir/my campaign.toml"),
               StartsWith("dir/my campaign.toml:1: the campaign's name defaults to the file's stem 'my campaign'"));

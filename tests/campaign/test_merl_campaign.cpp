@@ -4,6 +4,7 @@
 #include "campaign/outputs.h"
 #include "campaign/runner.h"
 #include "devices/detector/tracer_backend.h"
+#include "common/campaign_error.h"
 #include "common/scratch_files.h"
 
 #include <gtest/gtest.h>
@@ -45,12 +46,7 @@ fs::path write_merl_campaign(const fs::path& dir, double time_scale, const std::
 }
 
 std::string parse_error(const std::string& text, const fs::path& file = "merl-errors.toml") {
-  try {
-    parse_campaign(text, file);
-  } catch (const std::runtime_error& e) {
-    return e.what();
-  }
-  return "(no error)";
+  return gonio::testing::campaign_parse_error(text, file);
 }
 
 const std::string kHead = "rays_per_point = 100\n[sample]\nspec = \"vcavity\"\nmaterial = \"Au\"\n";
