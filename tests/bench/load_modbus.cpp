@@ -18,6 +18,7 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include "../common/loopback.h"
 #include "devices/modbus_client.h"
 
 #include <algorithm>
@@ -37,6 +38,8 @@
 namespace fs = std::filesystem;
 using namespace std::chrono_literals;
 using Clock = std::chrono::steady_clock;
+
+using gonio::testing::connect_loopback;
 
 namespace {
 
@@ -61,19 +64,6 @@ struct Latencies {
     return text;
   }
 };
-
-int connect_loopback(int port) {
-  const int fd = socket(AF_INET, SOCK_STREAM | SOCK_CLOEXEC, 0);
-  sockaddr_in addr{};
-  addr.sin_family = AF_INET;
-  addr.sin_port = htons(static_cast<std::uint16_t>(port));
-  addr.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
-  if (connect(fd, reinterpret_cast<sockaddr*>(&addr), sizeof addr) != 0) {
-    close(fd);
-    return -1;
-  }
-  return fd;
-}
 
 // `gonio serve` as a child process, on a free port, its log in a file.
 struct ServeProcess {

@@ -12,6 +12,7 @@
 #include <gtest/gtest.h>
 
 #include <filesystem>
+#include <memory>
 #include <regex>
 
 using namespace gonio::devices;
@@ -58,6 +59,34 @@ struct PtyPair {
   std::vector<std::string> ends;
 };
 
+// A server on one end of a pseudo-terminal pair and a bare libmodbus RTU context (unit 1) on the
+// other, for checking the wire behaviour without the client library.
+class RawRtuLine : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    if (!std::filesystem::exists("/usr/bin/socat")) GTEST_SKIP() << "socat is not installed (it is in .ci/debian-packages.txt)";
+    ASSERT_EQ(pty_.ends.size(), 2u) << "socat did not report two PTYs";
+    ServerOptions options;
+    options.rtu_device = pty_.ends[0];
+    server_ = std::make_unique<RunningServer>(test_config(0.0), options);
+    ctx = modbus_new_rtu(pty_.ends[1].c_str(), 115200, 'N', 8, 1);
+    ASSERT_NE(ctx, nullptr);
+    modbus_set_slave(ctx, 1);
+    modbus_set_response_timeout(ctx, 0, 500'000);
+    ASSERT_EQ(modbus_connect(ctx), 0) << modbus_strerror(errno);
+  }
+  void TearDown() override {
+    if (!ctx) return;
+    modbus_close(ctx);
+    modbus_free(ctx);
+  }
+  modbus_t* ctx = nullptr;
+
+ private:
+  PtyPair pty_;
+  std::unique_ptr<RunningServer> server_;
+};
+
 }  // namespace
 
 TEST(ModbusRtu, CycleOverAPseudoTerminalPair) {
@@ -99,18 +128,7 @@ TEST(ModbusRtu, CycleOverAPseudoTerminalPair) {
 // Function codes libmodbus cannot frame by their code (08 diagnostics, 14 read file record,
 // 2B encapsulated interface) still get exception 01 when their CRC holds, not silence; the
 // request after them is served as usual.
-TEST(ModbusRtu, WellFormedRequestsOfUnsupportedFunctionsGetIllegalFunction) {
-  if (!std::filesystem::exists("/usr/bin/socat")) GTEST_SKIP() << "socat is not installed (it is in .ci/debian-packages.txt)";
-  PtyPair pty;
-  ASSERT_EQ(pty.ends.size(), 2u) << "socat did not report two PTYs";
-  ServerOptions options;
-  options.rtu_device = pty.ends[0];
-  RunningServer s(test_config(0.0), options);
-  modbus_t* ctx = modbus_new_rtu(pty.ends[1].c_str(), 115200, 'N', 8, 1);
-  ASSERT_NE(ctx, nullptr);
-  modbus_set_slave(ctx, 1);
-  modbus_set_response_timeout(ctx, 1, 0);
-  ASSERT_EQ(modbus_connect(ctx), 0) << modbus_strerror(errno);
+TEST_F(RawRtuLine, WellFormedRequestsOfUnsupportedFunctionsGetIllegalFunction) {
   const std::vector<std::vector<std::uint8_t>> requests{
       {0x01, 0x08, 0x00, 0x00, 0x12, 0x34},                                      // diagnostics: return query data
       {0x01, 0x14, 0x07, 0x06, 0x00, 0x04, 0x00, 0x01, 0x00, 0x02},              // read file record
@@ -127,24 +145,13 @@ TEST(ModbusRtu, WellFormedRequestsOfUnsupportedFunctionsGetIllegalFunction) {
   std::uint16_t status = 0;
   EXPECT_EQ(modbus_read_input_registers(ctx, input::status.address, 1, &status), 1) << modbus_strerror(errno);
   EXPECT_TRUE(status & status_bit::ready);
-  modbus_close(ctx);
-  modbus_free(ctx);
 }
 
 // A master scanning the line asks units that do not exist. libmodbus' own receive would take the
 // next frame after a request to another unit for that unit's answer and swallow it: the request
 // to this server right after the unanswered one was lost.
-TEST(ModbusRtu, ARequestToAnAbsentUnitDoesNotSwallowTheNextOne) {
-  if (!std::filesystem::exists("/usr/bin/socat")) GTEST_SKIP() << "socat is not installed (it is in .ci/debian-packages.txt)";
-  PtyPair pty;
-  ASSERT_EQ(pty.ends.size(), 2u) << "socat did not report two PTYs";
-  ServerOptions options;
-  options.rtu_device = pty.ends[0];
-  RunningServer s(test_config(0.0), options);
-  modbus_t* ctx = modbus_new_rtu(pty.ends[1].c_str(), 115200, 'N', 8, 1);
-  ASSERT_NE(ctx, nullptr);
-  modbus_set_response_timeout(ctx, 0, 200'000);
-  ASSERT_EQ(modbus_connect(ctx), 0) << modbus_strerror(errno);
+TEST_F(RawRtuLine, ARequestToAnAbsentUnitDoesNotSwallowTheNextOne) {
+  modbus_set_response_timeout(ctx, 0, 200'000);  // each absent unit costs the master this long
   for (int absent : {6, 2, 247}) {
     std::uint16_t status = 0;
     modbus_set_slave(ctx, absent);
@@ -153,6 +160,4 @@ TEST(ModbusRtu, ARequestToAnAbsentUnitDoesNotSwallowTheNextOne) {
     EXPECT_EQ(modbus_read_input_registers(ctx, input::status.address, 1, &status), 1)
         << "the request after one to unit " << absent << ": " << modbus_strerror(errno);
   }
-  modbus_close(ctx);
-  modbus_free(ctx);
 }

@@ -1,5 +1,6 @@
 // A slow, silent or malformed client does not stall the others; the connection limit holds;
 // silent connections are survived (and expire after the idle timeout).
+#include "common/loopback.h"
 #include "devices/modbus_client.h"
 #include "test_doubles.h"
 
@@ -11,6 +12,7 @@
 #include <gtest/gtest.h>
 
 #include <atomic>
+#include <cstring>
 #include <thread>
 
 using namespace gonio::devices;
@@ -20,12 +22,8 @@ using namespace std::chrono_literals;
 namespace {
 
 int raw_connect(int port) {
-  const int fd = socket(AF_INET, SOCK_STREAM, 0);
-  sockaddr_in addr{};
-  addr.sin_family = AF_INET;
-  addr.sin_port = htons(static_cast<std::uint16_t>(port));
-  addr.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
-  EXPECT_EQ(connect(fd, reinterpret_cast<sockaddr*>(&addr), sizeof addr), 0);
+  const int fd = gonio::testing::connect_loopback(port);
+  EXPECT_GE(fd, 0) << std::strerror(errno);
   return fd;
 }
 

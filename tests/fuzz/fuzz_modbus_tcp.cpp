@@ -7,6 +7,7 @@
 // one connection, which is then half-closed: the server executes every complete frame, answers
 // what it can and closes. Promises checked: the server closes the connection within 5 s (it never
 // hangs on a client), and afterwards a new client is still answered.
+#include "../common/loopback.h"
 #include "../devices/test_doubles.h"
 #include "fuzz_input.h"
 
@@ -28,17 +29,9 @@ using namespace gonio;
 namespace {
 
 int connect_to(int port) {
-  const int fd = socket(AF_INET, SOCK_STREAM | SOCK_CLOEXEC, 0);
-  sockaddr_in addr{};
-  addr.sin_family = AF_INET;
-  addr.sin_port = htons(static_cast<std::uint16_t>(port));
-  addr.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
-  // A signal (libFuzzer's SIGALRM) may interrupt connect(); the attempt goes on: wait for it.
-  while (connect(fd, reinterpret_cast<sockaddr*>(&addr), sizeof addr) != 0 && errno != EISCONN) {
-    if (errno != EINTR && errno != EALREADY && errno != EINPROGRESS) std::perror("connect");
-    GONIO_FUZZ_CHECK(errno == EINTR || errno == EALREADY || errno == EINPROGRESS);
-    usleep(100);
-  }
+  const int fd = testing::connect_loopback(port);
+  if (fd < 0) std::perror("connect");
+  GONIO_FUZZ_CHECK(fd >= 0);
   return fd;
 }
 
