@@ -6,11 +6,15 @@
 
 #include <algorithm>
 #include <cctype>
+#include <charconv>
 #include <cmath>
+#include <cstdint>
 #include <filesystem>
+#include <fstream>
 #include <limits>
 #include <sstream>
 #include <stdexcept>
+#include <string>
 #include <utility>
 #include <vector>
 
@@ -89,6 +93,108 @@ void check_matching_borders(const std::string& name, const BorderProfile& a, con
   check(b, b_label, a, a_label);
 }
 
+// Debian's OpenMesh 9 is built with assertions on and trusts the structure of the files it reads: an
+// OBJ face vertex without a vertex index trips an assertion (the process aborts), a malformed PLY
+// header can make its header parser write out of bounds or loop forever, and a missing or negative
+// OFF count becomes a garbage count it reserves memory for and loops over. So the parts of the file
+// OpenMesh trusts are checked here first, read as OpenMesh reads them; the rest of the file is
+// OpenMesh's to parse. Every count must fit in the file (an element takes at least one byte), so
+// what OpenMesh allocates stays proportional to the file's size.
+[[noreturn]] void refuse(const std::string& path, std::size_t line, const std::string& what) {
+  throw std::runtime_error("mesh file " + path + ":" + std::to_string(line) + ": " + what);
+}
+
+// A count from a header: digits only, at most the file's size.
+std::uint64_t header_count(const std::string& text, std::uint64_t file_size, const std::string& path, std::size_t line) {
+  std::uint64_t count = 0;
+  const auto [end, error] = std::from_chars(text.data(), text.data() + text.size(), count);
+  if (text.empty() || error != std::errc() || end != text.data() + text.size())
+    refuse(path, line, "count '" + text + "' is not a non-negative integer");
+  if (count > file_size)
+    refuse(path, line, "count " + text + " is more than the file's " + std::to_string(file_size) + " bytes can hold");
+  return count;
+}
+
+// OBJ: every face vertex starts with its vertex index (v, v/vt, v//vn, v/vt/vn).
+void check_obj_faces(std::istream& in, const std::string& path) {
+  std::string line;
+  for (std::size_t number = 1; std::getline(in, line); ++number) {
+    std::istringstream words(line);
+    std::string keyword, vertex;
+    if (!(words >> keyword) || keyword != "f") continue;
+    while (words >> vertex)
+      if (vertex[0] == '/') refuse(path, number, "face vertex '" + vertex + "' has no vertex index");
+  }
+}
+
+// PLY: the header is "ply", then format, comment, obj_info, element and property lines (a property
+// after an element), up to an end_header line with its line end.
+void check_ply_header(std::istream& in, const std::string& path, std::uint64_t file_size) {
+  std::string line;
+  bool element_seen = false;
+  for (std::size_t number = 1; std::getline(in, line); ++number) {
+    if (!line.empty() && line.back() == '\r') line.pop_back();
+    if (line.find('\0') != std::string::npos) refuse(path, number, "NUL byte in the PLY header");
+    std::istringstream stream(line);
+    std::vector<std::string> words;
+    for (std::string word; stream >> word;) words.push_back(word);
+    if (number == 1) {
+      if (line != "ply") refuse(path, number, "a PLY file starts with the line 'ply'");
+      continue;
+    }
+    const std::string keyword = words.empty() ? "" : words[0];
+    if (keyword == "end_header" && words.size() == 1) {
+      if (in.eof()) refuse(path, number, "the end_header line has no line end");  // OpenMesh would search on forever
+      return;
+    }
+    if (keyword == "comment" || keyword == "obj_info") continue;
+    if (keyword == "format" && words.size() == 3 &&
+        (words[1] == "ascii" || words[1] == "binary_little_endian" || words[1] == "binary_big_endian"))
+      continue;
+    if (keyword == "element" && words.size() == 3) {
+      header_count(words[2], file_size, path, number);
+      element_seen = true;
+      continue;
+    }
+    if (keyword == "property" && element_seen && (words.size() == 3 || (words.size() == 5 && words[1] == "list")))
+      continue;
+    refuse(path, number, "not a PLY header line: '" + line + "'");
+  }
+  refuse(path, 1, "the PLY header has no end_header line");
+}
+
+// OFF: a header line, then the vertex, face and edge counts (text, or three little-endian 32-bit
+// integers after an "OFF BINARY" header: OpenMesh assumes that byte order).
+void check_off_counts(std::istream& in, const std::string& path, std::uint64_t file_size) {
+  std::string header;
+  std::getline(in, header);
+  if (header.find("BINARY") != std::string::npos) {
+    for (int i = 0; i < 3; ++i) {
+      unsigned char bytes[4];
+      if (!in.read(reinterpret_cast<char*>(bytes), 4)) refuse(path, 2, "the binary OFF counts are missing");
+      const std::uint64_t count = bytes[0] | bytes[1] << 8 | bytes[2] << 16 | std::uint64_t(bytes[3]) << 24;
+      header_count(std::to_string(count), file_size, path, 2);
+    }
+    return;
+  }
+  for (int i = 0; i < 3; ++i) {
+    std::string count;
+    if (!(in >> count)) refuse(path, 2, "the OFF counts (vertices, faces, edges) are missing");
+    header_count(count, file_size, path, 2);
+  }
+}
+
+void check_before_openmesh(const std::string& path, MeshFormat format) {
+  std::ifstream in(path, std::ios::binary);
+  const std::uint64_t file_size = std::filesystem::file_size(path);
+  switch (format) {
+    case MeshFormat::Obj: check_obj_faces(in, path); break;
+    case MeshFormat::Ply: check_ply_header(in, path, file_size); break;
+    case MeshFormat::Off: check_off_counts(in, path, file_size); break;
+    case MeshFormat::Stl: break;  // nothing known that OpenMesh's STL reader trusts
+  }
+}
+
 }  // namespace
 
 MeshFormat mesh_format_of(const std::string& path) {
@@ -102,9 +208,10 @@ MeshFormat mesh_format_of(const std::string& path) {
 }
 
 TriMesh read_mesh_file(const std::string& path) {
-  mesh_format_of(path);
+  const MeshFormat format = mesh_format_of(path);
   std::error_code error;
   if (!std::filesystem::is_regular_file(path, error)) throw std::runtime_error("mesh file " + path + ": not found");
+  check_before_openmesh(path, format);
   TriMesh mesh;
   OpenMesh::IO::Options options;
   const QuietOpenMeshLog quiet;

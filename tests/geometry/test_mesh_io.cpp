@@ -188,5 +188,25 @@ TEST_F(MeshFiles, MalformedFile) {
   EXPECT_THAT(import_error("mesh:" + file), HasSubstr(file));
 }
 
+// What OpenMesh trusts is checked first: it would abort (an OBJ face vertex without a vertex
+// index), write out of bounds (a PLY property before any element), loop forever (a PLY header
+// without end_header) or reserve memory for a garbage count (OFF). Each is refused with its line.
+TEST_F(MeshFiles, MalformedStructureOpenMeshTrusts) {
+  const std::string texcoord_only = write_text("texcoord.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\nvt 0 0\nf /1 2 3\n");
+  EXPECT_THAT(import_error("mesh:" + texcoord_only), HasSubstr(texcoord_only + ":5: face vertex '/1' has no vertex index"));
+  const std::string normal_only = write_text("normal.obj", "v 0 0 0\nvn 0 0 1\n  f //1 1 1\n");
+  EXPECT_THAT(import_error("mesh:" + normal_only), HasSubstr(normal_only + ":3: face vertex '//1'"));
+  const std::string property_first = write_text("property.ply", "ply\nformat ascii 1.0\nproperty float x\nend_header\n");
+  EXPECT_THAT(import_error("mesh:" + property_first), HasSubstr(property_first + ":3: not a PLY header line"));
+  const std::string unterminated = write_text("header.ply", "ply\nformat ascii 1.0\nelement vertex 3\nend_header");
+  EXPECT_THAT(import_error("mesh:" + unterminated), HasSubstr(unterminated + ":4: the end_header line has no line end"));
+  const std::string huge = write_text("huge.ply", "ply\nformat ascii 1.0\nelement vertex 4000000000\nend_header\n");
+  EXPECT_THAT(import_error("mesh:" + huge), HasSubstr(huge + ":3: count 4000000000 is more than the file's"));
+  const std::string no_counts = write_text("counts.off", "OFF\n");
+  EXPECT_THAT(import_error("mesh:" + no_counts), HasSubstr(no_counts + ":2: the OFF counts"));
+  const std::string negative = write_text("negative.off", "OFF\n3 -1 0\n0 0 0\n1 0 0\n0 1 0\n");
+  EXPECT_THAT(import_error("mesh:" + negative), HasSubstr("count '-1' is not a non-negative integer"));
+}
+
 }  // namespace
 }  // namespace gonio::geometry
