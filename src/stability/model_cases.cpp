@@ -124,7 +124,7 @@ void add_model_checks(StabilityReport& report) {
       const auto brdf = model->bind(values);
       const auto pairs = direction_pairs(lobe_width_rad(*model, values), !model->isotropic());
       for (std::size_t k = 0; k < pairs.size(); k += stride) {
-        const auto& [wi, wo] = pairs[k];
+        const glm::dvec3 &wi = pairs[k].wi, &wo = pairs[k].wo;  // not a structured binding: clang 14 cannot capture one
         check.record(brdf->evaluate(wi, wo), brdf->evaluate_quad(wi, wo), [&] {
           return fmt::format("wi=({:.17g},{:.17g},{:.17g}) wo=({:.17g},{:.17g},{:.17g}) params=[{}]", wi.x, wi.y, wi.z,
                              wo.x, wo.y, wo.z, fmt::join(values, ", "));
