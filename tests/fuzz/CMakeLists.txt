@@ -22,10 +22,11 @@ if(NOT GONIO_FUZZ)
 endif()
 add_custom_target(fuzz_targets)  # `cmake --build DIR --target fuzz_targets` builds them all
 
-# gonio_fuzz_target(NAME [SOURCE FILE] [DEFINITIONS ...] DEPS ...): the executable fuzz_NAME from
-# FILE (default fuzz_NAME.cpp) and its ctest entries, over corpus/NAME/.
+# gonio_fuzz_target(NAME [SOURCE FILE] [DICT FILE] [DEFINITIONS ...] DEPS ...): the executable
+# fuzz_NAME from FILE (default fuzz_NAME.cpp) and its ctest entries, over corpus/NAME/; DICT is a
+# libFuzzer dictionary of the format's tokens for its fuzz runs.
 function(gonio_fuzz_target name)
-  cmake_parse_arguments(ARG "" "SOURCE" "DEFINITIONS;DEPS" ${ARGN})
+  cmake_parse_arguments(ARG "" "SOURCE;DICT" "DEFINITIONS;DEPS" ${ARGN})
   if(NOT ARG_SOURCE)
     set(ARG_SOURCE fuzz_${name}.cpp)
   endif()
@@ -49,18 +50,22 @@ function(gonio_fuzz_target name)
     # libFuzzer adds new inputs to its first corpus directory only: the seeds stay as committed.
     set(work ${CMAKE_CURRENT_BINARY_DIR}/${name})
     file(MAKE_DIRECTORY ${work}/corpus ${work}/artifacts)
+    set(dict)
+    if(ARG_DICT)
+      set(dict -dict=${CMAKE_CURRENT_SOURCE_DIR}/${ARG_DICT})
+    endif()
     add_test(NAME fuzz_run.${name}
-             COMMAND ${target} ${GONIO_FUZZ_OPTIONS} -max_total_time=${GONIO_FUZZ_SECONDS}
+             COMMAND ${target} ${GONIO_FUZZ_OPTIONS} ${dict} -max_total_time=${GONIO_FUZZ_SECONDS}
                      -artifact_prefix=${work}/artifacts/ ${work}/corpus ${corpus})
     math(EXPR timeout "${GONIO_FUZZ_SECONDS} + 120")
     set_tests_properties(fuzz_run.${name} PROPERTIES LABELS "fuzz-run;fuzz;slow" TIMEOUT ${timeout})
   endif()
 endfunction()
 
-gonio_fuzz_target(campaign DEPS gonio_campaign)
-gonio_fuzz_target(instrument_config DEPS gonio_devices)
-gonio_fuzz_target(results_csv DEPS gonio_fit)
-gonio_fuzz_target(mesh_obj SOURCE fuzz_mesh.cpp DEFINITIONS GONIO_FUZZ_MESH_EXTENSION=".obj" DEPS gonio_geometry)
-gonio_fuzz_target(mesh_ply SOURCE fuzz_mesh.cpp DEFINITIONS GONIO_FUZZ_MESH_EXTENSION=".ply" DEPS gonio_geometry)
-gonio_fuzz_target(mesh_stl SOURCE fuzz_mesh.cpp DEFINITIONS GONIO_FUZZ_MESH_EXTENSION=".stl" DEPS gonio_geometry)
-gonio_fuzz_target(mesh_off SOURCE fuzz_mesh.cpp DEFINITIONS GONIO_FUZZ_MESH_EXTENSION=".off" DEPS gonio_geometry)
+gonio_fuzz_target(campaign DICT toml.dict DEPS gonio_campaign)
+gonio_fuzz_target(instrument_config DICT toml.dict DEPS gonio_devices)
+gonio_fuzz_target(results_csv DICT csv.dict DEPS gonio_fit)
+gonio_fuzz_target(mesh_obj SOURCE fuzz_mesh.cpp DICT mesh.dict DEFINITIONS GONIO_FUZZ_MESH_EXTENSION=".obj" DEPS gonio_geometry)
+gonio_fuzz_target(mesh_ply SOURCE fuzz_mesh.cpp DICT mesh.dict DEFINITIONS GONIO_FUZZ_MESH_EXTENSION=".ply" DEPS gonio_geometry)
+gonio_fuzz_target(mesh_stl SOURCE fuzz_mesh.cpp DICT mesh.dict DEFINITIONS GONIO_FUZZ_MESH_EXTENSION=".stl" DEPS gonio_geometry)
+gonio_fuzz_target(mesh_off SOURCE fuzz_mesh.cpp DICT mesh.dict DEFINITIONS GONIO_FUZZ_MESH_EXTENSION=".off" DEPS gonio_geometry)
