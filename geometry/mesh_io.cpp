@@ -127,8 +127,8 @@ void check_obj_faces(std::istream& in, const std::string& path) {
   }
 }
 
-// PLY: the header is "ply", then format, comment, obj_info, element and property lines (a property
-// after an element), up to an end_header line with its line end.
+// PLY: the header is "ply", then format (version 1.0: OpenMesh loops on another), comment, obj_info,
+// element and property lines (a property after an element), up to an end_header line with its line end.
 void check_ply_header(std::istream& in, const std::string& path, std::uint64_t file_size) {
   std::string line;
   bool element_seen = false;
@@ -148,7 +148,7 @@ void check_ply_header(std::istream& in, const std::string& path, std::uint64_t f
       return;
     }
     if (keyword == "comment" || keyword == "obj_info") continue;
-    if (keyword == "format" && words.size() == 3 &&
+    if (keyword == "format" && words.size() == 3 && words[2] == "1.0" &&
         (words[1] == "ascii" || words[1] == "binary_little_endian" || words[1] == "binary_big_endian"))
       continue;
     if (keyword == "element" && words.size() == 3) {

@@ -190,7 +190,8 @@ TEST_F(MeshFiles, MalformedFile) {
 
 // What OpenMesh trusts is checked first: it would abort (an OBJ face vertex without a vertex
 // index), write out of bounds (a PLY property before any element), loop forever (a PLY header
-// without end_header) or reserve memory for a garbage count (OFF). Each is refused with its line.
+// without end_header, or with a format version other than 1.0) or reserve memory for a garbage
+// count (OFF). Each is refused with its line.
 TEST_F(MeshFiles, MalformedStructureOpenMeshTrusts) {
   const std::string texcoord_only = write_text("texcoord.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\nvt 0 0\nf /1 2 3\n");
   EXPECT_THAT(import_error("mesh:" + texcoord_only), HasSubstr(texcoord_only + ":5: face vertex '/1' has no vertex index"));
@@ -200,6 +201,8 @@ TEST_F(MeshFiles, MalformedStructureOpenMeshTrusts) {
   EXPECT_THAT(import_error("mesh:" + property_first), HasSubstr(property_first + ":3: not a PLY header line"));
   const std::string unterminated = write_text("header.ply", "ply\nformat ascii 1.0\nelement vertex 3\nend_header");
   EXPECT_THAT(import_error("mesh:" + unterminated), HasSubstr(unterminated + ":4: the end_header line has no line end"));
+  const std::string version = write_text("version.ply", "ply\nformat binary_little_endian 1.es\nend_header\n");
+  EXPECT_THAT(import_error("mesh:" + version), HasSubstr(version + ":2: not a PLY header line"));
   const std::string huge = write_text("huge.ply", "ply\nformat ascii 1.0\nelement vertex 4000000000\nend_header\n");
   EXPECT_THAT(import_error("mesh:" + huge), HasSubstr(huge + ":3: count 4000000000 is more than the file's"));
   const std::string no_counts = write_text("counts.off", "OFF\n");
