@@ -95,8 +95,8 @@ void check_matching_borders(const std::string& name, const BorderProfile& a, con
 
 // Debian's OpenMesh 9 is built with assertions on and trusts the structure of the files it reads: an
 // OBJ face vertex without a vertex index trips an assertion (the process aborts), a malformed PLY
-// header can make its header parser write out of bounds or loop forever, and a missing or negative
-// OFF count becomes a garbage count it reserves memory for and loops over. So the parts of the file
+// header can make its header parser write out of bounds or loop forever, and a missing, negative or
+// overflowing OFF count becomes a garbage count it reserves memory for and loops over. So the parts of the file
 // OpenMesh trusts are checked here first, read as OpenMesh reads them; the rest of the file is
 // OpenMesh's to parse. Every count must fit in the file (an element takes at least one byte), so
 // what OpenMesh allocates stays proportional to the file's size.
@@ -104,14 +104,14 @@ void check_matching_borders(const std::string& name, const BorderProfile& a, con
   throw std::runtime_error("mesh file " + path + ":" + std::to_string(line) + ": " + what);
 }
 
-// A count from a header: digits only, at most the file's size.
+// A count or an index from a header: digits only, at most the file's size.
 std::uint64_t header_count(const std::string& text, std::uint64_t file_size, const std::string& path, std::size_t line) {
   std::uint64_t count = 0;
   const auto [end, error] = std::from_chars(text.data(), text.data() + text.size(), count);
   if (text.empty() || error != std::errc() || end != text.data() + text.size())
-    refuse(path, line, "count '" + text + "' is not a non-negative integer");
+    refuse(path, line, "'" + text + "' is not a non-negative integer");
   if (count > file_size)
-    refuse(path, line, "count " + text + " is more than the file's " + std::to_string(file_size) + " bytes can hold");
+    refuse(path, line, text + " is more than the file's " + std::to_string(file_size) + " bytes can hold");
   return count;
 }
 
@@ -163,24 +163,44 @@ void check_ply_header(std::istream& in, const std::string& path, std::uint64_t f
   refuse(path, 1, "the PLY header has no end_header line");
 }
 
-// OFF: a header line, then the vertex, face and edge counts (text, or three little-endian 32-bit
-// integers after an "OFF BINARY" header: OpenMesh assumes that byte order).
-void check_off_counts(std::istream& in, const std::string& path, std::uint64_t file_size) {
-  std::string header;
-  std::getline(in, header);
-  if (header.find("BINARY") != std::string::npos) {
-    for (int i = 0; i < 3; ++i) {
-      unsigned char bytes[4];
-      if (!in.read(reinterpret_cast<char*>(bytes), 4)) refuse(path, 2, "the binary OFF counts are missing");
-      const std::uint64_t count = bytes[0] | bytes[1] << 8 | bytes[2] << 16 | std::uint64_t(bytes[3]) << 24;
-      header_count(std::to_string(count), file_size, path, 2);
+// OFF (text): a header line, a line of vertex, face and edge counts, a line per vertex (its three
+// coordinates first) and a line per face (its vertex count, then as many indices of existing
+// vertices), blank lines allowed. OpenMesh reads every count with operator>> into an unsigned int and
+// trusts it, so a missing, negative or overflowing one becomes a garbage bound of its loops. Binary
+// OFF is refused: OpenMesh reads its counts the same way, and checking them means decoding every
+// record layout the header letters select (colours, normals, texture coordinates).
+void check_off(std::istream& in, const std::string& path, std::uint64_t file_size) {
+  std::string line;
+  std::getline(in, line);
+  if (line.find("BINARY") != std::string::npos) refuse(path, 1, "binary OFF is not supported; write it as text");
+  std::size_t number = 1;
+  const auto next_line = [&](const std::string& what) {
+    while (std::getline(in, line)) {
+      ++number;
+      if (line.find_first_not_of(" \t\r") != std::string::npos) return std::istringstream(line);
     }
-    return;
+    refuse(path, number, "the file ends before " + what);
+  };
+  const auto count = [&](std::istringstream& words, const std::string& what) {
+    std::string text;
+    if (!(words >> text)) refuse(path, number, what + " missing");
+    return header_count(text, file_size, path, number);
+  };
+  std::istringstream counts = next_line("the counts (vertices, faces, edges)");
+  const std::uint64_t vertices = count(counts, "vertex count"), faces = count(counts, "face count");
+  count(counts, "edge count");
+  for (std::uint64_t v = 0; v < vertices; ++v) {
+    std::istringstream words = next_line("vertex " + std::to_string(v));
+    double x, y, z;
+    if (!(words >> x >> y >> z)) refuse(path, number, "vertex " + std::to_string(v) + ": three coordinates expected");
   }
-  for (int i = 0; i < 3; ++i) {
-    std::string count;
-    if (!(in >> count)) refuse(path, 2, "the OFF counts (vertices, faces, edges) are missing");
-    header_count(count, file_size, path, 2);
+  for (std::uint64_t f = 0; f < faces; ++f) {
+    std::istringstream words = next_line("face " + std::to_string(f));
+    const std::uint64_t corners = count(words, "face " + std::to_string(f) + ": vertex count");
+    for (std::uint64_t c = 0; c < corners; ++c)
+      if (count(words, "face " + std::to_string(f) + ": vertex index") >= vertices)
+        refuse(path, number, "face " + std::to_string(f) + ": vertex index out of range (" + std::to_string(vertices) +
+                                 " vertices)");
   }
 }
 
@@ -190,7 +210,7 @@ void check_before_openmesh(const std::string& path, MeshFormat format) {
   switch (format) {
     case MeshFormat::Obj: check_obj_faces(in, path); break;
     case MeshFormat::Ply: check_ply_header(in, path, file_size); break;
-    case MeshFormat::Off: check_off_counts(in, path, file_size); break;
+    case MeshFormat::Off: check_off(in, path, file_size); break;
     case MeshFormat::Stl: break;  // nothing known that OpenMesh's STL reader trusts
   }
 }

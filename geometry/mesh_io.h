@@ -25,6 +25,9 @@ MeshFormat mesh_format_of(const std::string& path);
 
 // Reads a mesh (face normals computed). Throws std::runtime_error "mesh file PATH: ..." if the file
 // does not exist, cannot be parsed, or has no faces; std::invalid_argument for an unknown extension.
+// The structure OpenMesh trusts is checked first and a fault named with its line (an OBJ face vertex
+// without its index, a malformed PLY header, OFF counts and indices, every count at most the file's
+// size); OFF is read as text only.
 TriMesh read_mesh_file(const std::string& path);
 
 // Writes `mesh`; throws std::runtime_error naming the path if OpenMesh cannot write it.

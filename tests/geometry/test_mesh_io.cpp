@@ -204,11 +204,17 @@ TEST_F(MeshFiles, MalformedStructureOpenMeshTrusts) {
   const std::string version = write_text("version.ply", "ply\nformat binary_little_endian 1.es\nend_header\n");
   EXPECT_THAT(import_error("mesh:" + version), HasSubstr(version + ":2: not a PLY header line"));
   const std::string huge = write_text("huge.ply", "ply\nformat ascii 1.0\nelement vertex 4000000000\nend_header\n");
-  EXPECT_THAT(import_error("mesh:" + huge), HasSubstr(huge + ":3: count 4000000000 is more than the file's"));
+  EXPECT_THAT(import_error("mesh:" + huge), HasSubstr(huge + ":3: 4000000000 is more than the file's"));
   const std::string no_counts = write_text("counts.off", "OFF\n");
-  EXPECT_THAT(import_error("mesh:" + no_counts), HasSubstr(no_counts + ":2: the OFF counts"));
+  EXPECT_THAT(import_error("mesh:" + no_counts), HasSubstr(no_counts + ":1: the file ends before the counts"));
   const std::string negative = write_text("negative.off", "OFF\n3 -1 0\n0 0 0\n1 0 0\n0 1 0\n");
-  EXPECT_THAT(import_error("mesh:" + negative), HasSubstr("count '-1' is not a non-negative integer"));
+  EXPECT_THAT(import_error("mesh:" + negative), HasSubstr(negative + ":2: '-1' is not a non-negative integer"));
+  const std::string corners = write_text("corners.off", "OFF\n3 1 0\n0 0 0\n1 0 0\n0 1 0\n-3 0 1 2\n");
+  EXPECT_THAT(import_error("mesh:" + corners), HasSubstr(corners + ":6: '-3' is not a non-negative integer"));
+  const std::string index = write_text("index.off", "OFF\n3 1 0\n0 0 0\n1 0 0\n0 1 0\n3 0 1 3\n");
+  EXPECT_THAT(import_error("mesh:" + index), HasSubstr(index + ":6: face 0: vertex index out of range (3 vertices)"));
+  const std::string binary = write_text("binary.off", "OFF BINARY\n");
+  EXPECT_THAT(import_error("mesh:" + binary), HasSubstr(binary + ":1: binary OFF is not supported"));
 }
 
 }  // namespace
