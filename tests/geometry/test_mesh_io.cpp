@@ -193,28 +193,29 @@ TEST_F(MeshFiles, MalformedFile) {
 // without end_header, or with a format version other than 1.0) or reserve memory for a garbage
 // count (OFF). Each is refused with its line.
 TEST_F(MeshFiles, MalformedStructureOpenMeshTrusts) {
-  const std::string texcoord_only = write_text("texcoord.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\nvt 0 0\nf /1 2 3\n");
-  EXPECT_THAT(import_error("mesh:" + texcoord_only), HasSubstr(texcoord_only + ":5: face vertex '/1' has no vertex index"));
-  const std::string normal_only = write_text("normal.obj", "v 0 0 0\nvn 0 0 1\n  f //1 1 1\n");
-  EXPECT_THAT(import_error("mesh:" + normal_only), HasSubstr(normal_only + ":3: face vertex '//1'"));
-  const std::string property_first = write_text("property.ply", "ply\nformat ascii 1.0\nproperty float x\nend_header\n");
-  EXPECT_THAT(import_error("mesh:" + property_first), HasSubstr(property_first + ":3: not a PLY header line"));
-  const std::string unterminated = write_text("header.ply", "ply\nformat ascii 1.0\nelement vertex 3\nend_header");
-  EXPECT_THAT(import_error("mesh:" + unterminated), HasSubstr(unterminated + ":4: the end_header line has no line end"));
-  const std::string version = write_text("version.ply", "ply\nformat binary_little_endian 1.es\nend_header\n");
-  EXPECT_THAT(import_error("mesh:" + version), HasSubstr(version + ":2: not a PLY header line"));
-  const std::string huge = write_text("huge.ply", "ply\nformat ascii 1.0\nelement vertex 4000000000\nend_header\n");
-  EXPECT_THAT(import_error("mesh:" + huge), HasSubstr(huge + ":3: 4000000000 is more than the file's"));
-  const std::string no_counts = write_text("counts.off", "OFF\n");
-  EXPECT_THAT(import_error("mesh:" + no_counts), HasSubstr(no_counts + ":1: the file ends before the counts"));
-  const std::string negative = write_text("negative.off", "OFF\n3 -1 0\n0 0 0\n1 0 0\n0 1 0\n");
-  EXPECT_THAT(import_error("mesh:" + negative), HasSubstr(negative + ":2: '-1' is not a non-negative integer"));
-  const std::string corners = write_text("corners.off", "OFF\n3 1 0\n0 0 0\n1 0 0\n0 1 0\n-3 0 1 2\n");
-  EXPECT_THAT(import_error("mesh:" + corners), HasSubstr(corners + ":6: '-3' is not a non-negative integer"));
-  const std::string index = write_text("index.off", "OFF\n3 1 0\n0 0 0\n1 0 0\n0 1 0\n3 0 1 3\n");
-  EXPECT_THAT(import_error("mesh:" + index), HasSubstr(index + ":6: face 0: vertex index out of range (3 vertices)"));
-  const std::string binary = write_text("binary.off", "OFF BINARY\n");
-  EXPECT_THAT(import_error("mesh:" + binary), HasSubstr(binary + ":1: binary OFF is not supported"));
+  struct Case {
+    const char* name;
+    const char* text;
+    const char* fault;  // the message after "PATH:"
+  };
+  const Case cases[] = {
+      {"texcoord.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\nvt 0 0\nf /1 2 3\n", "5: face vertex '/1' has no vertex index"},
+      {"normal.obj", "v 0 0 0\nvn 0 0 1\n  f //1 1 1\n", "3: face vertex '//1'"},
+      {"property.ply", "ply\nformat ascii 1.0\nproperty float x\nend_header\n", "3: not a PLY header line"},
+      {"header.ply", "ply\nformat ascii 1.0\nelement vertex 3\nend_header", "4: the end_header line has no line end"},
+      {"version.ply", "ply\nformat binary_little_endian 1.es\nend_header\n", "2: not a PLY header line"},
+      {"huge.ply", "ply\nformat ascii 1.0\nelement vertex 4000000000\nend_header\n",
+       "3: 4000000000 is more than the file's"},
+      {"counts.off", "OFF\n", "1: the file ends before the counts"},
+      {"negative.off", "OFF\n3 -1 0\n0 0 0\n1 0 0\n0 1 0\n", "2: '-1' is not a non-negative integer"},
+      {"corners.off", "OFF\n3 1 0\n0 0 0\n1 0 0\n0 1 0\n-3 0 1 2\n", "6: '-3' is not a non-negative integer"},
+      {"index.off", "OFF\n3 1 0\n0 0 0\n1 0 0\n0 1 0\n3 0 1 3\n", "6: face 0: vertex index out of range (3 vertices)"},
+      {"binary.off", "OFF BINARY\n", "1: binary OFF is not supported"},
+  };
+  for (const Case& c : cases) {
+    const std::string file = write_text(c.name, c.text);
+    EXPECT_THAT(import_error("mesh:" + file), HasSubstr(file + ":" + c.fault)) << c.name;
+  }
 }
 
 }  // namespace
