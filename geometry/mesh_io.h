@@ -8,7 +8,8 @@
 // matching borders of a periodic tile) stay equal. Reading STL, OpenMesh merges the triangle
 // soup's identical corners into shared vertices, so a mesh written as STL comes back connected.
 // OpenMesh's text readers cannot parse "nan"/"inf": they drop such a vertex and its faces (with
-// a message on stderr), so a non-finite coordinate is seen here only from binary files.
+// a message on stderr; in OFF the check before OpenMesh refuses the line), so a non-finite
+// coordinate is seen here only from binary files.
 #include "geometry/mesh.h"
 
 #include <glm/glm.hpp>
