@@ -7,13 +7,16 @@
 #include <algorithm>
 #include <array>
 #include <cctype>
+#include <charconv>
 #include <cmath>
 #include <cstdlib>
+#include <cstdint>
 #include <filesystem>
 #include <fstream>
 #include <limits>
 #include <sstream>
 #include <stdexcept>
+#include <string>
 #include <utility>
 #include <vector>
 
@@ -187,6 +190,127 @@ class TextVertexCheck {
   int line_number_ = 0;
   std::size_t vertex_index_ = 0;
 };
+// Debian's OpenMesh 9 is built with assertions on and trusts the structure of the files it reads: an
+// OBJ face vertex without a vertex index trips an assertion (the process aborts), a malformed PLY
+// header can make its header parser write out of bounds or loop forever, and a missing, negative or
+// overflowing OFF count becomes a garbage count it reserves memory for and loops over. So the parts of the file
+// OpenMesh trusts are checked here first, read as OpenMesh reads them; the rest of the file is
+// OpenMesh's to parse. Every count must fit in the file (an element takes at least one byte), so
+// what OpenMesh allocates stays proportional to the file's size.
+[[noreturn]] void refuse(const std::string& path, std::size_t line, const std::string& what) {
+  throw std::runtime_error("mesh file " + path + ":" + std::to_string(line) + ": " + what);
+}
+
+// A count or an index from a header: digits only, at most the file's size.
+std::uint64_t header_count(const std::string& text, std::uint64_t file_size, const std::string& path, std::size_t line) {
+  std::uint64_t count = 0;
+  const auto [end, error] = std::from_chars(text.data(), text.data() + text.size(), count);
+  if (text.empty() || error != std::errc() || end != text.data() + text.size())
+    refuse(path, line, "'" + text + "' is not a non-negative integer");
+  if (count > file_size)
+    refuse(path, line, text + " is more than the file's " + std::to_string(file_size) + " bytes can hold");
+  return count;
+}
+
+// OBJ: every face vertex starts with its vertex index (v, v/vt, v//vn, v/vt/vn).
+void check_obj_faces(std::istream& in, const std::string& path) {
+  std::string line;
+  for (std::size_t number = 1; std::getline(in, line); ++number) {
+    std::istringstream words(line);
+    std::string keyword, vertex;
+    if (!(words >> keyword) || keyword != "f") continue;
+    while (words >> vertex)
+      if (vertex[0] == '/') refuse(path, number, "face vertex '" + vertex + "' has no vertex index");
+  }
+}
+
+// PLY: the header is "ply", then format (version 1.0: OpenMesh loops on another), comment, obj_info,
+// element and property lines (a property after an element), up to an end_header line with its line end.
+void check_ply_header(std::istream& in, const std::string& path, std::uint64_t file_size) {
+  std::string line;
+  bool element_seen = false;
+  for (std::size_t number = 1; std::getline(in, line); ++number) {
+    if (!line.empty() && line.back() == '\r') line.pop_back();
+    if (line.find('\0') != std::string::npos) refuse(path, number, "NUL byte in the PLY header");
+    std::istringstream stream(line);
+    std::vector<std::string> words;
+    for (std::string word; stream >> word;) words.push_back(word);
+    if (number == 1) {
+      if (line != "ply") refuse(path, number, "a PLY file starts with the line 'ply'");
+      continue;
+    }
+    const std::string keyword = words.empty() ? "" : words[0];
+    if (keyword == "end_header" && words.size() == 1) {
+      if (in.eof()) refuse(path, number, "the end_header line has no line end");  // OpenMesh would search on forever
+      return;
+    }
+    if (keyword == "comment" || keyword == "obj_info") continue;
+    if (keyword == "format" && words.size() == 3 && words[2] == "1.0" &&
+        (words[1] == "ascii" || words[1] == "binary_little_endian" || words[1] == "binary_big_endian"))
+      continue;
+    if (keyword == "element" && words.size() == 3) {
+      header_count(words[2], file_size, path, number);
+      element_seen = true;
+      continue;
+    }
+    if (keyword == "property" && element_seen && (words.size() == 3 || (words.size() == 5 && words[1] == "list")))
+      continue;
+    refuse(path, number, "not a PLY header line: '" + line + "'");
+  }
+  refuse(path, 1, "the PLY header has no end_header line");
+}
+
+// OFF (text): a header line, a line of vertex, face and edge counts, a line per vertex (its three
+// coordinates first) and a line per face (its vertex count, then as many indices of existing
+// vertices), blank lines allowed. OpenMesh reads every count with operator>> into an unsigned int and
+// trusts it, so a missing, negative or overflowing one becomes a garbage bound of its loops. Binary
+// OFF is refused: OpenMesh reads its counts the same way, and checking them means decoding every
+// record layout the header letters select (colours, normals, texture coordinates).
+void check_off(std::istream& in, const std::string& path, std::uint64_t file_size) {
+  std::string line;
+  std::getline(in, line);
+  if (line.find("BINARY") != std::string::npos) refuse(path, 1, "binary OFF is not supported; write it as text");
+  std::size_t number = 1;
+  const auto next_line = [&](const std::string& what) {
+    while (std::getline(in, line)) {
+      ++number;
+      if (line.find_first_not_of(" \t\r") != std::string::npos) return std::istringstream(line);
+    }
+    refuse(path, number, "the file ends before " + what);
+  };
+  const auto count = [&](std::istringstream& words, const std::string& what) {
+    std::string text;
+    if (!(words >> text)) refuse(path, number, what + " missing");
+    return header_count(text, file_size, path, number);
+  };
+  std::istringstream counts = next_line("the counts (vertices, faces, edges)");
+  const std::uint64_t vertices = count(counts, "vertex count"), faces = count(counts, "face count");
+  count(counts, "edge count");
+  for (std::uint64_t v = 0; v < vertices; ++v) {
+    std::istringstream words = next_line("vertex " + std::to_string(v));
+    double x, y, z;
+    if (!(words >> x >> y >> z)) refuse(path, number, "vertex " + std::to_string(v) + ": three coordinates expected");
+  }
+  for (std::uint64_t f = 0; f < faces; ++f) {
+    std::istringstream words = next_line("face " + std::to_string(f));
+    const std::uint64_t corners = count(words, "face " + std::to_string(f) + ": vertex count");
+    for (std::uint64_t c = 0; c < corners; ++c)
+      if (count(words, "face " + std::to_string(f) + ": vertex index") >= vertices)
+        refuse(path, number, "face " + std::to_string(f) + ": vertex index out of range (" + std::to_string(vertices) +
+                                 " vertices)");
+  }
+}
+
+void check_before_openmesh(const std::string& path, MeshFormat format) {
+  std::ifstream in(path, std::ios::binary);
+  const std::uint64_t file_size = std::filesystem::file_size(path);
+  switch (format) {
+    case MeshFormat::Obj: check_obj_faces(in, path); break;
+    case MeshFormat::Ply: check_ply_header(in, path, file_size); break;
+    case MeshFormat::Off: check_off(in, path, file_size); break;
+    case MeshFormat::Stl: break;  // nothing known that OpenMesh's STL reader trusts
+  }
+}
 
 }  // namespace
 
@@ -204,7 +328,8 @@ TriMesh read_mesh_file(const std::string& path) {
   const MeshFormat format = mesh_format_of(path);
   std::error_code error;
   if (!std::filesystem::is_regular_file(path, error)) throw std::runtime_error("mesh file " + path + ": not found");
-  TextVertexCheck(path).check(format);
+  TextVertexCheck(path).check(format);  // a non-finite vertex, named (OpenMesh would drop it)
+  check_before_openmesh(path, format);   // the structure OpenMesh trusts
   TriMesh mesh;
   OpenMesh::IO::Options options;
   const QuietOpenMeshLog quiet;
