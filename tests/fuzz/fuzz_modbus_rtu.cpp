@@ -77,8 +77,10 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     const std::uint8_t read_status[] = {0x01, 0x04, 0x00, 0x00, 0x00, 0x01, 0x31, 0xCA};
     GONIO_FUZZ_CHECK(write(line, read_status, sizeof read_status) == sizeof read_status);
     const std::vector<std::uint8_t> reply = read_until_quiet(line, 50ms, 2000ms);
-    // unit 1, FC04, 2 bytes, the status word, CRC
-    GONIO_FUZZ_CHECK(reply.size() == 7 && reply[0] == 0x01 && reply[1] == 0x04 && reply[2] == 0x02);
+    // Ends with unit 1, FC04, 2 bytes, the status word, CRC (a late answer to one of the input's
+    // own frames may come before it on a loaded machine).
+    const std::size_t n = reply.size();
+    GONIO_FUZZ_CHECK(n >= 7 && reply[n - 7] == 0x01 && reply[n - 6] == 0x04 && reply[n - 5] == 0x02);
   }
   close(line);
   close(device);
