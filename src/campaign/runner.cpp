@@ -231,6 +231,11 @@ void validate_campaign_against_instrument(const Campaign& campaign, const Plan& 
   }
 }
 
+std::string RunProgress::text() const {
+  return fmt::format("{}/{} points, {:.1f} points/s, {:.0f} s elapsed, ETA {:.0f} s, light at ({:g}°, {:g}°)", done,
+                     total, points_per_s, elapsed_s, eta_s, light_theta_deg, light_phi_deg);
+}
+
 RunSummary run_campaign(const Campaign& campaign, const RunOptions& options) {
   const Plan plan = plan_campaign(campaign);
   validate_campaign_against_instrument(campaign, plan);
@@ -332,10 +337,15 @@ RunSummary run_campaign(const Campaign& campaign, const RunOptions& options) {
       ++summary.measured;
       ++done;
       if (options.progress) {
-        const double elapsed = std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
-        const double per_point = elapsed / static_cast<double>(summary.measured);
-        const double eta = per_point * static_cast<double>(to_measure - done);
-        options.progress(fmt::format("{}/{} points, {:.0f} s elapsed, ETA {:.0f} s", done, to_measure, elapsed, eta));
+        RunProgress progress;
+        progress.done = done;
+        progress.total = to_measure;
+        progress.elapsed_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
+        progress.points_per_s = static_cast<double>(summary.measured) / std::max(progress.elapsed_s, 1e-9);
+        progress.eta_s = static_cast<double>(to_measure - done) / progress.points_per_s;
+        progress.light_theta_deg = light->theta_i_deg;
+        progress.light_phi_deg = light->phi_i_deg;
+        options.progress(progress);
       }
     }
   } catch (const std::exception& e) {

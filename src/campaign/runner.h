@@ -27,6 +27,14 @@
 
 namespace gonio::campaign {
 
+// Where a run stands after a point (RunOptions::progress).
+struct RunProgress {
+  std::size_t done = 0, total = 0;  // points measured (the journal's included) of the plan's measured ones
+  double elapsed_s = 0.0, eta_s = 0.0, points_per_s = 0.0;  // of this invocation
+  double light_theta_deg = 0.0, light_phi_deg = 0.0;        // the light position of the last point
+  std::string text() const;  // "120/222 points, 31.0 points/s, 4 s elapsed, ETA 3 s, light at (30°, 0°)"
+};
+
 struct RunOptions {
   std::optional<std::filesystem::path> output_directory;  // --out: overrides the file's
   std::string connect;                                    // --connect HOST:PORT; empty: embedded instrument
@@ -34,7 +42,7 @@ struct RunOptions {
   int connection_retries = 5;          // a lost connection is retried this often, then the run fails
   double retry_interval_s = 0.5;
   const std::atomic<bool>* stop_requested = nullptr;  // SIGINT: finish the current point, then stop
-  std::function<void(const std::string&)> progress;   // one progress text per point (may be empty)
+  std::function<void(const RunProgress&)> progress;   // called after every point (may be empty)
 };
 
 struct RunSummary {

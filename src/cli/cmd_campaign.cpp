@@ -72,12 +72,17 @@ int run(const CampaignOptions& o) {
   std::signal(SIGINT, on_sigint);
   // The embedded instrument logs every command at info level; a campaign shows its own progress.
   spdlog::set_level(o.verbose ? spdlog::level::info : spdlog::level::warn);
+  // On a terminal one line, rewritten after every point; in a log (CI, a pipe) a line every
+  // kLogProgressPeriodS and one for the last point, not one per point.
   const bool terminal = isatty(STDERR_FILENO);
-  options.progress = [terminal](const std::string& text) {
+  constexpr double kLogProgressPeriodS = 10.0;
+  auto next_log_s = std::make_shared<double>(0.0);
+  options.progress = [terminal, next_log_s](const campaign::RunProgress& progress) {
     if (terminal) {
-      std::cerr << "\r\033[K" << text << std::flush;  // one line, rewritten
-    } else {
-      std::cerr << text << "\n";
+      std::cerr << "\r\033[K" << progress.text() << std::flush;
+    } else if (progress.elapsed_s >= *next_log_s || progress.done == progress.total) {
+      std::cerr << progress.text() << "\n";
+      *next_log_s = progress.elapsed_s + kLogProgressPeriodS;
     }
   };
   campaign::RunSummary summary;
