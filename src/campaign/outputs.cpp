@@ -339,7 +339,7 @@ PlotReport write_plots(const std::filesystem::path& directory, const Plan& plan,
                    "set xlabel \"signed θ_r (deg)   (< 0: specular side, φ_r = φ_i + 180°)\"\n"
                    "set ylabel \"BRDF (1/sr)\"\n"
                    "set logscale y\nset format y \"10^{%L}\"\nset grid\nset xrange [-90:90]\nset xtics 15\n"
-                   "set key top left box opaque\n" +
+                   "set key bottom center box opaque\n" +  // the lobes' peaks are at the top
                    plot_clauses + "\n");
     scripts.push_back("in_plane.gp");
     report.pngs.push_back(directory / "in_plane.png");
