@@ -12,6 +12,7 @@
 #include <gtest/gtest.h>
 
 #include <atomic>
+#include <cmath>
 #include <cstring>
 #include <thread>
 
@@ -175,13 +176,15 @@ TEST(ServerRobustness, AStopSentJustBeforeTheClientClosesIsExecuted) {
   client.home(5s);
   client.set_time_scale(1.0);
   for (int attempt = 0; attempt < 5; ++attempt) {
-    client.write_targets({attempt % 2 ? 30.0 : 80.0, 0, 30, 180, 0});
+    // A long move from wherever the last STOP left the arm: ≥ 35° away, ≥ 0.6 s at 90°/s.
+    const double target = client.read_status().actual_deg[light_theta] < 45.0 ? 80.0 : 10.0;
+    client.write_targets({target, 0, 30, 180, 0});
     client.command(Command::move);
     ASSERT_TRUE(client.read_status().moving());
     send_and_close(s.server.port(), {0x00, 0x09, 0x00, 0x00, 0x00, 0x06, 0x01, 0x06, 0x00, 0x10, 0x00, 0x04});  // STOP
-    // Stopping from at most 90°/s at 360°/s² takes 0.25 s; the move itself 0.8 s.
+    // Stopping from at most 90°/s at 360°/s² takes 0.25 s and 11.25°.
     const auto rest = client.wait_until([](const InstrumentStatus& st) { return !st.moving(); }, 2s, "rest");
-    EXPECT_NE(rest.actual_deg[light_theta], attempt % 2 ? 30.0 : 80.0) << "the move completed: STOP was lost";
+    EXPECT_GT(std::abs(rest.actual_deg[light_theta] - target), 1.0) << "the move completed: STOP was lost";
     EXPECT_EQ(client.read_u16(holding::command), static_cast<std::uint16_t>(Command::stop));
   }
 }
