@@ -161,3 +161,16 @@ TEST_F(RawRtuLine, ARequestToAnAbsentUnitDoesNotSwallowTheNextOne) {
         << "the request after one to unit " << absent << ": " << modbus_strerror(errno);
   }
 }
+
+// Unit 0 is the RTU broadcast: executed by every server on the line, answered by none.
+TEST_F(RawRtuLine, ABroadcastIsExecutedButNotAnswered) {
+  const std::uint8_t broadcast[] = {0x00, 0x06, 0x00, static_cast<std::uint8_t>(holding::hemisphere_theta_bins.address),
+                                    0x00, 0x09};
+  modbus_set_response_timeout(ctx, 0, 200'000);
+  ASSERT_GT(modbus_send_raw_request(ctx, broadcast, sizeof broadcast), 0);
+  std::uint8_t reply[MODBUS_RTU_MAX_ADU_LENGTH];
+  EXPECT_EQ(modbus_receive_confirmation(ctx, reply), -1) << "a broadcast was answered";
+  std::uint16_t bins = 0;
+  ASSERT_EQ(modbus_read_registers(ctx, holding::hemisphere_theta_bins.address, 1, &bins), 1) << modbus_strerror(errno);
+  EXPECT_EQ(bins, 9);
+}
