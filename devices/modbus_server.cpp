@@ -395,8 +395,8 @@ void ModbusServer::serve_rtu_frame(Connection& c, const std::vector<std::uint8_t
 void ModbusServer::dispatch(Connection& c, const std::uint8_t* frame, int length) {
   // A write to the fault registers themselves is never dropped, delayed or refused by them, so a
   // client can always clear what it set.
-  const int header = modbus_get_header_length(ctx_);
-  if (!bank_.fault_injection() || writes_fault_registers(frame + header, length - header - (tcp() ? 0 : 2)))
+  if (!bank_.fault_injection() ||
+      writes_fault_registers(frame + modbus_get_header_length(ctx_), pdu_length(length)))
     return handle_request(c, frame, length);
   ReplyFaults& faults = bank_.faults();
   if (faults.drop_next_requests > 0) {
@@ -476,7 +476,7 @@ void ModbusServer::send_failed(Connection& c, const std::string& why) {
 void ModbusServer::handle_request(Connection& c, const std::uint8_t* frame, int length) {
   ++stats_.requests;
   const int header = modbus_get_header_length(ctx_);
-  const int pdu_length = length - header - (tcp() ? 0 : 2);  // RTU frames end in a CRC
+  const int pdu_length = this->pdu_length(length);
   const int unit = frame[header - 1];
   // TCP: a directly addressed server also answers unit id 0 and 0xFF (Modbus TCP implementation
   // guide, 4.4.2); pymodbus' Report Server ID sends 0.

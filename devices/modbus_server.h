@@ -110,6 +110,9 @@ class ModbusServer {
   bool reply(Connection& connection, const std::uint8_t* frame, int length);
   void send_failed(Connection& connection, const std::string& why);
   bool tcp() const { return options_.rtu_device.empty(); }
+  // The PDU's bytes in a frame of `frame_length`: less the header (MBAP or unit id) and, on RTU,
+  // the CRC.
+  int pdu_length(int frame_length) const { return frame_length - modbus_get_header_length(ctx_) - (tcp() ? 0 : 2); }
 
   ServerOptions options_;
   std::unique_ptr<Instrument> instrument_;
