@@ -222,10 +222,7 @@ std::optional<Refusal> Instrument::command(std::uint16_t code) {
       for (Axis& axis : axes_) axis.stop(now);
       if (homing_) spdlog::info("instrument: homing aborted by STOP");
       homing_ = false;
-      if (measuring_) {
-        measurement_cancelled_ = true;
-        cancel_measurement_ = true;  // the tracer stops at its next block
-      }
+      if (measuring_) measurement_cancelled_ = true;  // the tracer stops at its next block
       spdlog::info("instrument: STOP");
       break;
     case Command::reset_alarm:
@@ -245,8 +242,7 @@ std::optional<Refusal> Instrument::command(std::uint16_t code) {
       pending.phi_bins = settings_.hemisphere_phi_bins;
       measuring_ = true;
       measurement_cancelled_ = false;
-      cancel_measurement_ = false;
-      pending.request.cancel = &cancel_measurement_;
+      pending.request.cancel = &measurement_cancelled_;
       result_valid_ = false;
       tally_.reset();
       pending_injected_failure_ = injected_failures_ > 0;

@@ -125,8 +125,9 @@ class Instrument {
   mutable bool homing_ = false;
   mutable bool homed_ = false;
   bool measuring_ = false;
-  bool measurement_cancelled_ = false;
-  std::atomic<bool> cancel_measurement_{false};  // the running backend's MeasurementRequest::cancel
+  // Set by STOP while measuring: the backend's MeasurementRequest::cancel, and the worker's sign
+  // to discard whatever the backend returns.
+  std::atomic<bool> measurement_cancelled_{false};
   bool result_valid_ = false;
   MeasurementResult result_{0.0, 0.0, 0.0};
   std::uint32_t measurement_count_ = 0;
