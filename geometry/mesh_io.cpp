@@ -95,10 +95,37 @@ void check_matching_borders(const std::string& name, const BorderProfile& a, con
   check(b, b_label, a, a_label);
 }
 
-// The vertices of a text mesh file, read before OpenMesh reads it. OpenMesh's text readers parse
-// numbers with iostream, which cannot read "nan" or "inf": they drop such a vertex and the faces
-// that use it (OBJ), or read 0 and lose their place in the file (OFF), and say so only on stderr.
-// strtod reads both, so a non-finite or unreadable coordinate is an error here, naming the vertex.
+// One vertex line of a text mesh file: `values` are its fields, `xyz` the fields of x, y and z.
+// strtod reads "nan" and "inf", which OpenMesh's iostream parsing cannot, so a non-finite or
+// unreadable coordinate is an error here, naming the vertex and its line.
+void check_text_vertex(const std::string& path, std::size_t index, std::size_t line,
+                       const std::vector<std::string>& values, const std::array<std::size_t, 3>& xyz) {
+  const std::string where =
+      "mesh file " + path + ": vertex " + std::to_string(index) + " (line " + std::to_string(line) + ")";
+  glm::dvec3 p(0.0);
+  for (int axis = 0; axis < 3; ++axis) {
+    if (xyz[axis] >= values.size()) throw std::runtime_error(where + " has fewer than 3 coordinates");
+    const std::string& text = values[xyz[axis]];
+    char* end = nullptr;
+    p[axis] = std::strtod(text.c_str(), &end);
+    if (*end != '\0') throw std::runtime_error(where + ": '" + text + "' is not a number");
+  }
+  if (!std::isfinite(p.x) || !std::isfinite(p.y) || !std::isfinite(p.z))
+    throw std::runtime_error(where + " has a non-finite coordinate " + point_text(p));
+}
+
+// The whitespace-separated fields of a line.
+std::vector<std::string> fields(const std::string& text) {
+  std::istringstream stream(text);
+  std::vector<std::string> out;
+  for (std::string field; stream >> field;) out.push_back(field);
+  return out;
+}
+
+// The vertices of a text OBJ, PLY or STL file, read before OpenMesh reads it. OpenMesh's text
+// readers parse numbers with iostream, which cannot read "nan" or "inf": they drop such a vertex
+// and the faces that use it (OBJ), or read 0 and lose their place in the file (OFF, whose vertices
+// check_off walks with the rest of its structure), and say so only on stderr.
 class TextVertexCheck {
  public:
   explicit TextVertexCheck(std::string path) : path_(std::move(path)) {}
@@ -107,8 +134,7 @@ class TextVertexCheck {
     std::ifstream in(path_, std::ios::binary);
     std::string line;
     // A binary file is OpenMesh's to read (it reads float bits, so validate_mesh sees a NaN).
-    if (format == MeshFormat::Ply) check_ply(in);
-    if (format == MeshFormat::Off) check_off(in);
+    if (format == MeshFormat::Ply) check_ply(in);  // OFF: its vertices are checked with its structure
     while (format == MeshFormat::Obj && next_line(in, line))
       if (line.size() > 1 && line[0] == 'v' && std::isspace(static_cast<unsigned char>(line[1])))
         check_vertex(fields(line.substr(1)), {0, 1, 2});
@@ -129,38 +155,8 @@ class TextVertexCheck {
     return false;
   }
 
-  static std::vector<std::string> fields(const std::string& text) {
-    std::istringstream stream(text);
-    std::vector<std::string> out;
-    for (std::string field; stream >> field;) out.push_back(field);
-    return out;
-  }
-
   void check_vertex(const std::vector<std::string>& values, const std::array<std::size_t, 3>& xyz) {
-    const std::size_t index = vertex_index_++;
-    const std::string where = "mesh file " + path_ + ": vertex " + std::to_string(index) + " (line " +
-                              std::to_string(line_number_) + ")";
-    glm::dvec3 p(0.0);
-    for (int axis = 0; axis < 3; ++axis) {
-      if (xyz[axis] >= values.size()) throw std::runtime_error(where + " has fewer than 3 coordinates");
-      const std::string& text = values[xyz[axis]];
-      char* end = nullptr;
-      p[axis] = std::strtod(text.c_str(), &end);
-      if (*end != '\0') throw std::runtime_error(where + ": '" + text + "' is not a number");
-    }
-    if (!std::isfinite(p.x) || !std::isfinite(p.y) || !std::isfinite(p.z))
-      throw std::runtime_error(where + " has a non-finite coordinate " + point_text(p));
-  }
-
-  // OFF: a header line, then "vertices faces edges", then one vertex per line.
-  void check_off(std::istream& in) {
-    std::string line;
-    if (!next_line(in, line) || line.find("BINARY") != std::string::npos) return;
-    std::vector<std::string> counts = fields(line);
-    counts.erase(counts.begin());  // "OFF" (the counts may follow on the same line)
-    if (counts.empty() && next_line(in, line)) counts = fields(line);
-    const std::size_t vertices = counts.empty() ? 0 : std::strtoull(counts[0].c_str(), nullptr, 10);
-    for (std::size_t v = 0; v < vertices && next_line(in, line); ++v) check_vertex(fields(line), {0, 1, 2});
+    check_text_vertex(path_, vertex_index_++, line_number_, values, xyz);
   }
 
   // ASCII PLY: the header names the vertex properties; the vertices are the first lines after it.
@@ -287,9 +283,8 @@ void check_off(std::istream& in, const std::string& path, std::uint64_t file_siz
   const std::uint64_t vertices = count(counts, "vertex count"), faces = count(counts, "face count");
   count(counts, "edge count");
   for (std::uint64_t v = 0; v < vertices; ++v) {
-    std::istringstream words = next_line("vertex " + std::to_string(v));
-    double x, y, z;
-    if (!(words >> x >> y >> z)) refuse(path, number, "vertex " + std::to_string(v) + ": three coordinates expected");
+    next_line("vertex " + std::to_string(v));
+    check_text_vertex(path, v, number, fields(line), {0, 1, 2});
   }
   for (std::uint64_t f = 0; f < faces; ++f) {
     std::istringstream words = next_line("face " + std::to_string(f));
@@ -329,7 +324,7 @@ TriMesh read_mesh_file(const std::string& path) {
   std::error_code error;
   if (!std::filesystem::is_regular_file(path, error)) throw std::runtime_error("mesh file " + path + ": not found");
   TextVertexCheck(path).check(format);  // a non-finite vertex, named (OpenMesh would drop it)
-  check_before_openmesh(path, format);   // the structure OpenMesh trusts
+  check_before_openmesh(path, format);   // the structure OpenMesh trusts (and an OFF file's vertices)
   TriMesh mesh;
   OpenMesh::IO::Options options;
   const QuietOpenMeshLog quiet;
