@@ -198,8 +198,8 @@ std::vector<std::pair<const LightPosition*, std::size_t>> run_order(const Plan& 
 
 // Points missing from a journal although a point after them in the run's order is recorded: a
 // line was deleted or lost (an interrupted run leaves no such gap, only a missing tail).
-std::vector<std::size_t> journal_gap(const Plan& plan, const JournalContents& contents) {
-  const auto order = run_order(plan);
+std::vector<std::size_t> journal_gap(const std::vector<std::pair<const LightPosition*, std::size_t>>& order,
+                                     const JournalContents& contents) {
   std::size_t end = order.size();  // one past the last recorded point
   while (end > 0 && !contents.results.count(order[end - 1].second)) --end;
   std::vector<std::size_t> missing;
@@ -261,7 +261,8 @@ RunSummary run_campaign(const Campaign& campaign, const RunOptions& options) {
     journal.emplace(Journal::create(journal_path, contents.header));
   }
   summary.already_done = contents.results.size();
-  if (const auto missing = journal_gap(plan, contents); !missing.empty()) {
+  const auto order = run_order(plan);
+  if (const auto missing = journal_gap(order, contents); !missing.empty()) {
     constexpr std::size_t kListed = 10;
     const std::vector<std::size_t> listed(missing.begin(), missing.begin() + std::min(missing.size(), kListed));
     summary.warnings.push_back(fmt::format(
@@ -294,7 +295,7 @@ RunSummary run_campaign(const Campaign& campaign, const RunOptions& options) {
 
     // What is left to measure, in the runner's order.
     std::vector<std::pair<const LightPosition*, std::size_t>> pending;
-    for (const auto& [light, index] : run_order(plan))
+    for (const auto& [light, index] : order)
       if (!contents.results.count(index)) pending.emplace_back(light, index);
 
     const std::size_t to_measure = plan.measured_count();
