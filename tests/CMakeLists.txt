@@ -1,7 +1,7 @@
 # Tests live next to the concept they test: tests/<area>/test_*.cpp, one GoogleTest executable
-# per file, each test case registered with ctest. Labels: every test gets its area as a label;
-# slow tests (files test_*_slow.cpp) and benchmarks are labelled `slow` / `bench` and left out of the default run
-# (.ci/bootstrap test runs `ctest -LE 'slow|bench'`).
+# per file, each test case registered with ctest. Labels: every test gets its area as a label.
+# Opt-in runs (benchmarks, the soak, fuzzing) set `bench` / `slow` / `fuzz` where they are registered
+# (tests/bench, tests/fuzz); the default run leaves them out (.ci/bootstrap test runs `ctest -LE 'slow|bench'`).
 include(GoogleTest)
 
 # gonio_test_area(AREA DEPS ...): one executable per tests/AREA/test_*.cpp.
@@ -14,12 +14,7 @@ function(gonio_test_area area)
     target_link_libraries(${test_name} PRIVATE ${ARG_DEPS} GTest::gtest GTest::gtest_main GTest::gmock)
     target_compile_definitions(${test_name} PRIVATE GONIO_BINARY="$<TARGET_FILE:gonio>")
     target_include_directories(${test_name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})  # tests/common/
-    # A file named test_*_slow.cpp holds slow cases: labelled `slow` too, so opt-in.
-    set(labels ${area})
-    if(test_name MATCHES "_slow$")
-      list(APPEND labels slow)
-    endif()
-    gtest_discover_tests(${test_name} PROPERTIES LABELS "${labels}" DISCOVERY_TIMEOUT 60)
+    gtest_discover_tests(${test_name} PROPERTIES LABELS "${area}" DISCOVERY_TIMEOUT 60)
   endforeach()
 endfunction()
 
