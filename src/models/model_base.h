@@ -81,6 +81,12 @@ template <class T> struct CosineAndComplement {
   T cos, one_minus_cos;
 };
 
+// a·b exactly, as hi + lo (TwoProduct with a fused multiply-add; optics/fresnel.h).
+template <class T> optics::detail::TwoFold<T> exact_product(T a, T b) {
+  const T p = a * b;
+  return {p, math::fma(a, b, -p)};
+}
+
 // r·ωo for r = (−ωi.x, −ωi.y, ωi.z), the mirror direction of ωi (Phong's R). 1 − r·ωo as
 // |r − ωo|²/2 (equal for unit vectors), whose components are differences of nearly equal inputs
 // near the highlight, hence exact; r·ωo itself from it while it is ≥ 1/2, and below that as a
@@ -89,12 +95,9 @@ template <class T> CosineAndComplement<T> cosines_to_mirror(const Vec3<T>& wi, c
   const T dx = wi.x + wo.x, dy = wi.y + wo.y, dz = wi.z - wo.z;
   const T one_minus_cos = (dx * dx + dy * dy + dz * dz) / T(2);
   if (one_minus_cos <= T(0.5)) return {T(1) - one_minus_cos, one_minus_cos};
-  // Each product exactly as hi + lo (fma), summed as if in twice the precision (fresnel.h's Sum2).
-  auto product = [](T a, T b) {
-    const T p = a * b;
-    return optics::detail::TwoFold<T>{p, math::fma(a, b, -p)};
-  };
-  const T cos = optics::detail::accurate_sum(product(wi.z, wo.z), product(-wi.x, wo.x), product(-wi.y, wo.y));
+  // Each product exact, summed as if in twice the precision (fresnel.h's Sum2).
+  const T cos = optics::detail::accurate_sum(exact_product(wi.z, wo.z), exact_product(-wi.x, wo.x),
+                                             exact_product(-wi.y, wo.y));
   return {cos, one_minus_cos};
 }
 

@@ -3,6 +3,7 @@
 #include "models/cook_torrance.h"
 #include "models/lambert.h"
 #include "models/microfacet_brdf.h"
+#include "models/oren_nayar.h"
 #include "models/phong.h"
 #include "models/strauss.h"
 #include "models/ward.h"
@@ -33,6 +34,10 @@ std::vector<ModelEntry> build_registry() {
   entries.push_back({"cook-torrance", "Cook-Torrance, modern microfacet form: F D G / (4 (n.l)(n.v))",
                      {distribution_choice(), fresnel_choice()},
                      [](const ChoiceValues& c) { return make_cook_torrance(CookTorranceForm::Microfacet, c); }});
+  entries.push_back(plain("oren-nayar", "Oren-Nayar 1994 full model: rough Lambertian V-cavities, with interreflection",
+                          make_oren_nayar));
+  entries.push_back(plain("oren-nayar-qualitative", "Oren-Nayar 1994 qualitative model (A, B; one bounce)",
+                          make_oren_nayar_qualitative));
   entries.push_back(plain("strauss", "Strauss 1990 (Kf = 1.12, Kg = 1.01)", make_strauss));
   const struct {
     WardForm form;

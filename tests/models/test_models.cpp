@@ -28,10 +28,11 @@ TEST(Registry, ListsEveryModelOfTheSeedLectureOnce) {
   for (const auto& entry : model_registry()) EXPECT_TRUE(names.insert(entry.name).second) << entry.name;
   for (const char* expected : {"lambert", "phong", "phong-normalized", "blinn-phong", "cook-torrance-1981",
                                "cook-torrance", "strauss", "ward", "ward-aniso", "ward-duer", "ward-duer-aniso",
-                               "ward-balanced", "ward-balanced-aniso", "microfacet"})
+                               "ward-balanced", "ward-balanced-aniso", "microfacet", "oren-nayar",
+                               "oren-nayar-qualitative"})
     EXPECT_TRUE(names.count(expected)) << expected;
-  // 12 families without choices + 2 Cook-Torrance × 3 D × 2 F + microfacet × 3 D × 3 G.
-  EXPECT_EQ(all_model_variants().size(), 11u + 12u + 9u);
+  // 13 models without choices + 2 Cook-Torrance × 3 D × 2 F + microfacet × 3 D × 3 G.
+  EXPECT_EQ(all_model_variants().size(), 13u + 12u + 9u);
 }
 
 TEST(Registry, UnknownNamesAndChoicesAreNamedInTheError) {
