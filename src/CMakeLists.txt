@@ -1,6 +1,6 @@
 # The core libraries, one concept per folder; dependencies point one way:
 #   core <- numerics <- optics <- materials, models <- tracer <- measurement <- cli
-#   io (result files written atomically, plots through gnuplot) serves campaign and the commands.
+#   io (result files written atomically, plots through gnuplot) serves campaign, fit, validation and the commands.
 # Optics knows nothing of meshes or Modbus.
 
 

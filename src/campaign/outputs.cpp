@@ -17,9 +17,7 @@ namespace gonio::campaign {
 namespace {
 
 using io::gnuplot_quote;
-using io::run_gnuplot;
 using io::write_file_atomically;
-using io::write_text;
 
 double now_unix_s() {
   return std::chrono::duration<double>(std::chrono::system_clock::now().time_since_epoch()).count();
@@ -70,10 +68,9 @@ struct HemisphereMap {
   double theta_half_step_deg = 0, phi_half_step_deg = 0, theta_max_deg = 90;
 };
 
-// Writes STEM.dat and STEM.gp (log colour scale, light and specular directions marked) and
-// returns the script's name.
-std::string write_hemisphere_map(const std::filesystem::path& directory, const std::string& stem,
-                                 const LightPosition& light, const HemisphereMap& map) {
+// The plot of a map: STEM.dat and STEM.gp (log colour scale, light and specular directions marked).
+io::PlotJob hemisphere_map_plot(const std::filesystem::path& directory, const std::string& stem,
+                                const LightPosition& light, const HemisphereMap& map) {
   std::string map_data = fmt::format("# {}\n# phi_r_deg theta_r_deg brdf_per_sr (NaN: not measured)\n", light_label(light));
   for (std::size_t t = 0; t < map.theta_deg.size(); ++t) {
     for (std::size_t p = 0; p < map.phi_deg.size(); ++p) {
@@ -82,9 +79,7 @@ std::string write_hemisphere_map(const std::filesystem::path& directory, const s
     }
     map_data += "\n";
   }
-  write_text(directory / (stem + ".dat"), map_data);
-  write_text(directory / (stem + ".gp"),
-             std::string(io::kGnuplotPngTerminal) + fmt::format("set output \"{}.png\"\n", stem) +
+  return io::PlotJob{directory, stem, {{stem + ".dat", map_data}},
                  fmt::format("set title {}\n", gnuplot_quote("Hemisphere BRDF — " + light_label(light))) +
                  "set xlabel \"φ_r (deg)\"\nset ylabel \"θ_r (deg)\"\n"
                  "set cblabel \"BRDF (1/sr)\"\nset logscale cb\nset format cb \"10^{%L}\"\n"
@@ -99,8 +94,7 @@ std::string write_hemisphere_map(const std::filesystem::path& directory, const s
                  fmt::format("set label 2 \"specular\" at {},{} point pointtype 2 pointsize 2 lc rgb \"#00a0ff\" "
                              "offset 1,1 front tc rgb \"#00a0ff\"\n",
                              std::fmod(light.phi_i_deg + 180.0, 360.0), light.theta_i_deg) +
-                 fmt::format("plot \"{}.dat\" using 1:2:3 with image notitle\n", stem));
-  return stem + ".gp";
+                 fmt::format("plot \"{}.dat\" using 1:2:3 with image notitle\n", stem)};
 }
 
 // The journaled hemispherical tally of a finished merl point, or nullptr.
@@ -308,7 +302,7 @@ PlotReport write_plots(const std::filesystem::path& directory, const Plan& plan,
     if (it == results.end() || it->second.status != "ok" || !(it->second.brdf > 0.0)) return nullptr;
     return &it->second;  // plottable on a log axis
   };
-  std::vector<std::string> scripts;
+  std::vector<io::PlotJob> jobs;
 
   // In-plane: one data block per light position (gnuplot `index`).
   std::string data, plot_clauses;
@@ -330,9 +324,7 @@ PlotReport write_plots(const std::filesystem::path& directory, const Plan& plan,
     ++blocks;
   }
   if (blocks > 0) {
-    write_text(directory / "in_plane.dat", data);
-    write_text(directory / "in_plane.gp",
-               std::string(io::kGnuplotPngTerminal) + "set output \"in_plane.png\"\n" +
+    jobs.push_back(io::PlotJob{directory, "in_plane", {{"in_plane.dat", data}},
                    fmt::format("set title {}\n", gnuplot_quote("In-plane BRDF — " + campaign.name + " (" +
                                                                campaign.sample.spec + ", " +
                                                                campaign.sample.material + ")")) +
@@ -340,9 +332,7 @@ PlotReport write_plots(const std::filesystem::path& directory, const Plan& plan,
                    "set ylabel \"BRDF (1/sr)\"\n"
                    "set logscale y\nset format y \"10^{%L}\"\nset grid\nset xrange [-90:90]\nset xtics 15\n"
                    "set key bottom center box opaque\n" +  // the lobes' peaks are at the top
-                   plot_clauses + "\n");
-    scripts.push_back("in_plane.gp");
-    report.pngs.push_back(directory / "in_plane.png");
+                   plot_clauses + "\n"});
   }
 
   // Hemisphere maps: a θ-φ heat map per light position (θ rows, φ columns; θr = 0 fills its row).
@@ -378,8 +368,7 @@ PlotReport write_plots(const std::filesystem::path& directory, const Plan& plan,
     map.theta_half_step_deg = scan.theta_r_step_deg / 2.0;
     map.phi_half_step_deg = scan.phi_r_step_deg / 2.0;
     map.theta_max_deg = scan.theta_r_max_deg;
-    scripts.push_back(write_hemisphere_map(directory, "hemisphere_" + light_file_stem(light), light, map));
-    report.pngs.push_back(directory / ("hemisphere_" + light_file_stem(light) + ".png"));
+    jobs.push_back(hemisphere_map_plot(directory, "hemisphere_" + light_file_stem(light), light, map));
   }
   // The merl scan's tallies: one map per light position, the tally's bins at their centres.
   for (const LightPosition& light : plan.light_positions) {
@@ -397,21 +386,13 @@ PlotReport write_plots(const std::filesystem::path& directory, const Plan& plan,
       map.phi_half_step_deg = 180.0 / phi_bins;
       map.theta_max_deg = map.theta_deg.back();
       const std::string stem = "merl_hemisphere_" + light_file_stem(light);
-      scripts.push_back(write_hemisphere_map(directory, stem, light, map));
-      report.pngs.push_back(directory / (stem + ".png"));
+      jobs.push_back(hemisphere_map_plot(directory, stem, light, map));
     }
   }
 
-  for (const std::string& script : scripts) {
-    const std::string warning = run_gnuplot(directory, script);
-    if (!warning.empty()) {
-      report.warnings.push_back(warning);
-      if (warning.rfind("gnuplot could not be started", 0) == 0) {
-        report.pngs.clear();
-        break;  // no gnuplot at all: one warning is enough
-      }
-    }
-  }
+  const std::vector<io::PlotStatus> statuses = io::render_all(jobs);
+  report.pngs = io::rendered_pngs(statuses);
+  report.warnings = io::plot_warnings(statuses);
   return report;
 }
 

@@ -161,7 +161,7 @@ FitPlots write_fit_plots(const std::filesystem::path& directory, const FitReport
                          const MeasurementTable& table, std::size_t best_models) {
   FitPlots plots;
   std::filesystem::create_directories(directory);
-  std::vector<std::pair<std::string, std::filesystem::path>> scripts;  // (script, png)
+  std::vector<io::PlotJob> jobs;
   for (const auto& wavelength : report.wavelengths) {
     const MeasurementTable subset = at_wavelength(table, wavelength.wavelength_nm);
     const std::size_t shown = std::min(best_models, wavelength.fits.size());
@@ -211,9 +211,7 @@ FitPlots write_fit_plots(const std::filesystem::path& directory, const FitReport
                             io::gnuplot_quote(fmt::format("#{} {} (χ²_ν {:.3g})", m + 1, wavelength.fits[m].label,
                                                           wavelength.fits[m].reduced_chi2)));
       }
-      io::write_text(directory / (name + ".dat"), data);
-      io::write_text(directory / (name + ".gp"),
-                     std::string(io::kGnuplotPngTerminal) + fmt::format("set output \"{}.png\"\n", name) +
+      jobs.push_back(io::PlotJob{directory, name, {{name + ".dat", data}},
                          fmt::format("set title {}\n", io::gnuplot_quote(fmt::format(
                                                            "{} and the best fits — θi = {:g}°, φi = {:g}°, {:g} nm",
                                                            report.quantity, theta_i, phi_i, wavelength.wavelength_nm))) +
@@ -221,8 +219,7 @@ FitPlots write_fit_plots(const std::filesystem::path& directory, const FitReport
                          "set logscale y\nset format y \"10^{%L}\"\nset grid\nset xrange [-90:90]\nset xtics 15\n"
                          "set key bottom center box opaque font \",9\"\n" +
                          fmt::format("set yrange [{}:{}]\n", lowest / 100.0, highest * 5.0) +
-                         plot + "\n");
-      scripts.emplace_back(name + ".gp", directory / (name + ".png"));
+                         plot + "\n"});
     }
 
     // Residual maps: r = e/s at each point over (Δφ, θr), one panel per θi.
@@ -233,12 +230,7 @@ FitPlots write_fit_plots(const std::filesystem::path& directory, const FitReport
     for (std::size_t m = 0; m < shown; ++m) {
       const ModelFit& fit = wavelength.fits[m];
       const std::string name = fmt::format("fit_residuals_{}_rank_{}", stem, m + 1);
-      std::string data, script = std::string(io::kGnuplotPngTerminal);
-      const std::string size = fmt::format("size {},{}", 420 * columns + 60, 360 * rows + 60);
-      script += fmt::format("if (strstrt(GPVAL_TERMINALS, \"pngcairo\") > 0) {{\n  set terminal pngcairo {} enhanced "
-                            "font \"Sans,10\"\n}} else {{\n  set terminal png {}\n}}\n",
-                            size, size);
-      script += fmt::format("set output \"{}.png\"\n", name);
+      std::string data, script;
       script += "set palette defined (-5 \"#2040c0\", 0 \"#f0f0f0\", 5 \"#c02020\")\nset cbrange [-5:5]\n"
                 "set xrange [-10:370]\nset yrange [0:90]\nset xtics 90\nset ytics 30\nset grid\n"
                 "set xlabel \"φr − φi (deg)\"\nset ylabel \"θr (deg)\"\nset cblabel \"r = e/s\"\n";
@@ -258,23 +250,13 @@ FitPlots write_fit_plots(const std::filesystem::path& directory, const FitReport
                               theta_i, name, block++);
       }
       script += "unset multiplot\n";
-      io::write_text(directory / (name + ".dat"), data);
-      io::write_text(directory / (name + ".gp"), script);
-      scripts.emplace_back(name + ".gp", directory / (name + ".png"));
+      jobs.push_back(io::PlotJob{directory, name, {{name + ".dat", data}}, script,
+                                 io::png_terminal(int(420 * columns + 60), int(360 * rows + 60), 10)});
     }
   }
-  for (const auto& [script, png] : scripts) {
-    const std::string warning = io::run_gnuplot(directory, script);
-    if (!warning.empty()) {
-      plots.warnings.push_back(warning);
-      if (warning.rfind("gnuplot could not be started", 0) == 0) {
-        plots.pngs.clear();
-        break;
-      }
-    } else if (std::filesystem::exists(png)) {
-      plots.pngs.push_back(png);
-    }
-  }
+  const std::vector<io::PlotStatus> statuses = io::render_all(jobs);
+  plots.pngs = io::rendered_pngs(statuses);
+  plots.warnings = io::plot_warnings(statuses);
   return plots;
 }
 

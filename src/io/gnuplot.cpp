@@ -1,23 +1,80 @@
 #include "io/gnuplot.h"
 
+#include "io/files.h"
+
 #include <fmt/format.h>
 
 #include <cerrno>
 #include <cstring>
-#include <fcntl.h>
+#include <fstream>
+#include <mutex>
 #include <spawn.h>
 #include <sys/wait.h>
+#include <unistd.h>
 
 extern char** environ;
 
 namespace gonio::io {
+namespace {
 
-const char* const kGnuplotPngTerminal =
-    "if (strstrt(GPVAL_TERMINALS, \"pngcairo\") > 0) {\n"
-    "  set terminal pngcairo size 960,640 enhanced font \"Sans,11\"\n"
-    "} else {\n"
-    "  set terminal png size 960,640\n"
-    "}\n";
+// The last `lines` lines of `text`, without a trailing newline.
+std::string tail_lines(const std::string& text, int lines) {
+  std::size_t end = text.size();
+  while (end > 0 && text[end - 1] == '\n') --end;
+  std::size_t begin = end;
+  for (int seen = 0; begin > 0; --begin)
+    if (text[begin - 1] == '\n' && ++seen == lines) break;
+  return text.substr(begin, end - begin);
+}
+
+void append_to_log(const std::filesystem::path& log, const std::string& text) {
+  static std::mutex log_mutex;  // jobs rendered at once in one directory share its log
+  std::lock_guard<std::mutex> lock(log_mutex);
+  std::ofstream(log, std::ios::app | std::ios::binary) << text;
+}
+
+struct ChildRun {
+  int spawn_error = 0;  // errno of a failed start, 0 if gnuplot ran
+  int wait_status = 0;
+  std::string output;  // stdout and stderr together
+};
+
+// Runs `program script` in `directory`, its stdout and stderr read through one pipe.
+ChildRun run_child(const std::string& program, const std::filesystem::path& directory, const std::string& script) {
+  ChildRun run;
+  int pipe_ends[2];
+  if (::pipe(pipe_ends) != 0) {
+    run.spawn_error = errno;
+    return run;
+  }
+  posix_spawn_file_actions_t actions;
+  posix_spawn_file_actions_init(&actions);
+  posix_spawn_file_actions_addchdir_np(&actions, directory.c_str());
+  posix_spawn_file_actions_adddup2(&actions, pipe_ends[1], 1);
+  posix_spawn_file_actions_adddup2(&actions, pipe_ends[1], 2);
+  posix_spawn_file_actions_addclose(&actions, pipe_ends[0]);
+  posix_spawn_file_actions_addclose(&actions, pipe_ends[1]);
+  std::string program_name = program, argument = script;
+  char* argv[] = {program_name.data(), argument.data(), nullptr};
+  pid_t pid = 0;
+  run.spawn_error = posix_spawnp(&pid, program.c_str(), &actions, nullptr, argv, environ);
+  posix_spawn_file_actions_destroy(&actions);
+  ::close(pipe_ends[1]);
+  if (run.spawn_error == 0) {
+    char buffer[4096];
+    for (;;) {
+      const ssize_t n = ::read(pipe_ends[0], buffer, sizeof buffer);
+      if (n > 0) run.output.append(buffer, std::size_t(n));
+      else if (n == 0 || errno != EINTR) break;
+    }
+    while (::waitpid(pid, &run.wait_status, 0) < 0 && errno == EINTR) {
+    }
+  }
+  ::close(pipe_ends[0]);
+  return run;
+}
+
+}  // namespace
 
 std::string gnuplot_quote(const std::string& text) {
   std::string quoted = "\"";
@@ -25,27 +82,95 @@ std::string gnuplot_quote(const std::string& text) {
   return quoted + "\"";
 }
 
-std::string run_gnuplot(const std::filesystem::path& directory, const std::string& script) {
-  posix_spawn_file_actions_t actions;
-  posix_spawn_file_actions_init(&actions);
-  posix_spawn_file_actions_addchdir_np(&actions, directory.c_str());
-  posix_spawn_file_actions_addopen(&actions, 1, "gnuplot.log", O_WRONLY | O_CREAT | O_APPEND, 0644);
-  posix_spawn_file_actions_adddup2(&actions, 1, 2);
-  std::string program = "gnuplot", argument = script;
-  char* argv[] = {program.data(), argument.data(), nullptr};
-  pid_t pid = 0;
-  const int rc = posix_spawnp(&pid, "gnuplot", &actions, nullptr, argv, environ);
-  posix_spawn_file_actions_destroy(&actions);
-  if (rc != 0)
-    return fmt::format("gnuplot could not be started ({}); the data and {} are in {}, run gnuplot there to plot",
-                       std::strerror(rc), script, directory.string());
-  int status = 0;
-  while (::waitpid(pid, &status, 0) < 0 && errno == EINTR) {
+std::string png_terminal(int width_px, int height_px, int font_pt) {
+  return fmt::format("if (strstrt(GPVAL_TERMINALS, \"pngcairo\") > 0) {{\n"
+                     "  set terminal pngcairo size {0},{1} enhanced font \"Sans,{2}\"\n"
+                     "}} else {{\n"
+                     "  set terminal png size {0},{1}\n"
+                     "}}\n",
+                     width_px, height_px, font_pt);
+}
+
+std::string PlotStatus::message() const {
+  const std::string directory = script.parent_path().string(), name = script.filename().string();
+  switch (outcome) {
+    case PlotOutcome::rendered:
+      return {};
+    case PlotOutcome::gnuplot_missing:
+      return fmt::format("gnuplot could not be started ({}); the data and {} are in {}, run gnuplot there to plot",
+                         output_tail, name, directory);
+    case PlotOutcome::gnuplot_failed:
+      return fmt::format("gnuplot failed on {} (exit code {}): {} (see {})", script.string(), exit_code,
+                         output_tail.empty() ? "no output" : output_tail,
+                         (script.parent_path() / "gnuplot.log").string());
   }
-  if (!WIFEXITED(status) || WEXITSTATUS(status) != 0)
-    return fmt::format("gnuplot failed on {} (see {})", (directory / script).string(),
-                       (directory / "gnuplot.log").string());
   return {};
+}
+
+void write_plot_files(const PlotJob& job) {
+  for (const PlotDataFile& file : job.data) write_text(job.directory / file.name, file.text);
+  write_text(job.script_path(),
+             job.terminal + fmt::format("set output {}\n", gnuplot_quote(job.stem + ".png")) + job.commands);
+}
+
+PlotStatus render(const PlotJob& job, const std::string& gnuplot) {
+  write_plot_files(job);
+  PlotStatus status;
+  status.png = job.png_path();
+  status.script = job.script_path();
+  std::filesystem::remove(status.png);  // a PNG from an earlier run must not pass for this one
+  const ChildRun run = run_child(gnuplot, job.directory, status.script.filename().string());
+  if (run.spawn_error != 0) {
+    status.outcome = PlotOutcome::gnuplot_missing;
+    status.output_tail = std::strerror(run.spawn_error);
+    return status;
+  }
+  append_to_log(job.directory / "gnuplot.log", run.output);
+  const bool exited_zero = WIFEXITED(run.wait_status) && WEXITSTATUS(run.wait_status) == 0;
+  if (exited_zero && std::filesystem::exists(status.png) && std::filesystem::file_size(status.png) > 0) return status;
+  std::filesystem::remove(status.png);  // gnuplot opens the PNG at `set output`: an empty or partial one
+  status.outcome = PlotOutcome::gnuplot_failed;
+  status.exit_code = WIFEXITED(run.wait_status) && !exited_zero ? WEXITSTATUS(run.wait_status) : -1;
+  status.output_tail = tail_lines(run.output, 3);
+  if (exited_zero) status.output_tail = "it wrote no PNG" + (status.output_tail.empty() ? "" : "; " + status.output_tail);
+  return status;
+}
+
+std::vector<PlotStatus> render_all(const std::vector<PlotJob>& jobs, const std::string& gnuplot) {
+  std::vector<PlotStatus> statuses;
+  for (const PlotJob& job : jobs) {
+    if (statuses.empty() || statuses.back().outcome != PlotOutcome::gnuplot_missing) {
+      statuses.push_back(render(job, gnuplot));
+      continue;
+    }
+    write_plot_files(job);  // gnuplot is missing: the files still let the user plot by hand
+    PlotStatus missing = statuses.back();
+    missing.png = job.png_path();
+    missing.script = job.script_path();
+    statuses.push_back(missing);
+  }
+  return statuses;
+}
+
+std::vector<std::filesystem::path> rendered_pngs(const std::vector<PlotStatus>& statuses) {
+  std::vector<std::filesystem::path> pngs;
+  for (const PlotStatus& status : statuses)
+    if (status.rendered()) pngs.push_back(status.png);
+  return pngs;
+}
+
+std::vector<std::string> plot_warnings(const std::vector<PlotStatus>& statuses) {
+  std::vector<std::string> warnings;
+  bool missing_reported = false;
+  for (const PlotStatus& status : statuses) {
+    if (status.rendered()) continue;
+    if (status.outcome == PlotOutcome::gnuplot_missing) {
+      if (missing_reported) continue;
+      missing_reported = true;
+    }
+    warnings.push_back(status.message());
+  }
+  return warnings;
 }
 
 }  // namespace gonio::io

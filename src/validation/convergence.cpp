@@ -280,18 +280,12 @@ WrittenFiles write_convergence_report(const ConvergenceReport& report, const std
     clauses += fmt::format(", \\\n     {} * sqrt({} / x) with lines dt 2 lc rgb \"#808080\" title \"∝ 1/√t\"",
                            anchor->rms_relative_error, anchor->seconds);
   clauses += ", \\\n     0.01 with lines dt 3 lc rgb \"#c00000\" title \"1 %\"";
-  io::write_text(directory / (stem + ".dat"), data);
-  io::write_text(directory / (stem + ".gp"),
-                 std::string(io::kGnuplotPngTerminal) + fmt::format("set output \"{}.png\"\n", stem) +
-                     fmt::format("set title {}\n", io::gnuplot_quote("Error against wall time — " + report.case_name)) +
-                     "set xlabel \"wall time of the traces (s)\"\nset ylabel \"RMS relative error\"\n"
-                     "set logscale xy\nset format y \"10^{%L}\"\nset grid\nset key top right box opaque\n" +
-                     clauses + "\n");
-  const std::string warning = io::run_gnuplot(directory, stem + ".gp");
-  if (warning.empty())
-    written.files.push_back(directory / (stem + ".png"));
-  else
-    written.warnings.push_back(warning);
+  add_plot(directory, stem, data,
+           fmt::format("set title {}\n", io::gnuplot_quote("Error against wall time — " + report.case_name)) +
+               "set xlabel \"wall time of the traces (s)\"\nset ylabel \"RMS relative error\"\n"
+               "set logscale xy\nset format y \"10^{%L}\"\nset grid\nset key top right box opaque\n" +
+               clauses + "\n",
+           written);
 
   std::string md = fmt::format("# Convergence: {}\n\n{}\n\n", report.case_name, report.description);
   md += fmt::format("Sample `{}`; {} threads (0: all cores); machine 1-minute load average {:.2f} when measured. "
@@ -314,10 +308,10 @@ WrittenFiles write_convergence_report(const ConvergenceReport& report, const std
                       std::isfinite(seconds) ? fmt::format("{:.4g}", seconds) : "–");
   }
   md += "\n(The time to 1 % comes from the fitted line; outside the measured range it is an extrapolation.)\n\n";
-  if (warning.empty())
+  if (written.warnings.empty())
     md += fmt::format("![error against time]({}.png)\n", stem);
   else
-    md += "(plot not made: " + warning + ")\n";
+    md += "(plot not made: " + written.warnings.front() + ")\n";
   io::write_file_atomically(directory / (stem + ".md"), md);
   written.files.insert(written.files.begin(), directory / (stem + ".md"));
   return written;

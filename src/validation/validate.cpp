@@ -435,20 +435,16 @@ nlohmann::json validation_json(const ValidationReport& report) {
           {"escaped_energy", energy}};
 }
 
-namespace {
-
-// A plot: data and script beside the PNG, run through gnuplot.
-void plot(const std::filesystem::path& directory, const std::string& stem, const std::string& data,
-          const std::string& commands, WrittenFiles& written) {
-  io::write_text(directory / (stem + ".dat"), data);
-  io::write_text(directory / (stem + ".gp"),
-                 std::string(io::kGnuplotPngTerminal) + fmt::format("set output \"{}.png\"\n", stem) + commands);
-  const std::string warning = io::run_gnuplot(directory, stem + ".gp");
-  if (warning.empty())
-    written.files.push_back(directory / (stem + ".png"));
+void add_plot(const std::filesystem::path& directory, const std::string& stem, const std::string& data,
+              const std::string& commands, WrittenFiles& written) {
+  const io::PlotStatus status = io::render(io::PlotJob{directory, stem, {{stem + ".dat", data}}, commands});
+  if (status.rendered())
+    written.files.push_back(status.png);
   else
-    written.warnings.push_back(warning);
+    written.warnings.push_back(status.message());
 }
+
+namespace {
 
 std::string table_of(const std::vector<Comparison>& points, bool with_G, const std::string& model_G_name) {
   std::string md = "| θi | θr | φr | simulated single | ± σ | analytic | z | multiple-bounce |" +
@@ -495,7 +491,7 @@ WrittenFiles write_validation_report(const ValidationReport& report, const std::
                              block == 0 ? "plot " : ", \\\n     ", block, block + 1, theta_i, block, block + 1);
       ++block;
     }
-    plot(directory, "brdf", data,
+    add_plot(directory, "brdf", data,
          fmt::format("set title {}\n", io::gnuplot_quote("Single-bounce BRDF in the plane of incidence — " + report.sample_spec)) +
              "set xlabel \"signed θ_r (deg)   (< 0: specular side)\"\nset ylabel \"BRDF (1/sr)\"\n"
              "set logscale y\nset format y \"10^{%L}\"\nset grid\nset key top left box opaque\n" + clauses + "\n",
@@ -509,7 +505,7 @@ WrittenFiles write_validation_report(const ValidationReport& report, const std::
                                report.sample_kind == "gaussian"
                                    ? fmt::format(", \"brdf.dat\" index {} using 1:8 with lines dt 2 lc {} title \"V-cavity G\"", b, b + 1)
                                    : std::string());
-    plot(directory, "geometry_term", data,
+    add_plot(directory, "geometry_term", data,
          fmt::format("set title {}\n", io::gnuplot_quote("Extracted G = f_1 / (F D / (4 cos θi cos θo)) — " + report.sample_spec)) +
              "set xlabel \"signed θ_r (deg)   (< 0: specular side)\"\nset ylabel \"G\"\nset yrange [0:1.2]\nset grid\n"
              "set key bottom center box opaque\n" + G_clauses + "\n",
@@ -521,7 +517,7 @@ WrittenFiles write_validation_report(const ValidationReport& report, const std::
       if (p.scored) ++scored, ++counts[std::clamp(static_cast<int>(std::floor((p.z + 5.0) / 0.5)), 0, 19)];
     std::string histogram;
     for (int k = 0; k < 20; ++k) histogram += fmt::format("{} {}\n", -5.0 + 0.5 * k + 0.25, counts[k]);
-    plot(directory, "zscores", histogram,
+    add_plot(directory, "zscores", histogram,
          fmt::format("set title {}\n", io::gnuplot_quote(fmt::format("z-scores of {} readings", scored))) +
              "set xlabel \"z = (simulated − analytic) / σ\"\nset ylabel \"readings per 0.5\"\nset grid\nset style fill solid 0.5\n"
              "set xrange [-5:5]\n" +
@@ -532,7 +528,7 @@ WrittenFiles write_validation_report(const ValidationReport& report, const std::
   } else {
     std::string data;
     for (const auto& p : report.brdf) data += fmt::format("{} {} {}\n", p.theta_i_deg, p.simulated.value, p.analytic);
-    plot(directory, "fresnel", data,
+    add_plot(directory, "fresnel", data,
          fmt::format("set title {}\n", io::gnuplot_quote("Flat sample: specular reflectance, " + report.settings.index_label)) +
              "set xlabel \"θ_i (deg)\"\nset ylabel \"R\"\nset grid\nset key top left box opaque\n"
              "plot \"fresnel.dat\" using 1:3 with lines lw 2 title \"exact Fresnel\", \"fresnel.dat\" using 1:2 with points "
@@ -545,7 +541,7 @@ WrittenFiles write_validation_report(const ValidationReport& report, const std::
       if (p.in_plane)
         data += fmt::format("{} {} {} {} {}\n", p.signed_theta_r_deg, p.simulated.value, p.simulated.standard_error, p.analytic,
                             p.alternative);
-    plot(directory, "fresnel_angle", data,
+    add_plot(directory, "fresnel_angle", data,
          fmt::format("set title {}\n", io::gnuplot_quote("V-cavity highlight at θi = 70°: F(ωi·h) vs F(θi), " +
                                                          report.fresnel_angle_index_label)) +
              "set xlabel \"signed θ_r (deg)\"\nset ylabel \"single-bounce BRDF (1/sr)\"\nset logscale y\nset grid\n"

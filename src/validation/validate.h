@@ -90,6 +90,11 @@ struct WrittenFiles {
 };
 WrittenFiles write_validation_report(const ValidationReport& report, const std::filesystem::path& directory);
 
+// Renders DIRECTORY/STEM.png from STEM.dat (`data`) and the gnuplot `commands`; the PNG goes into
+// `written.files`, or gnuplot's warning into `written.warnings`.
+void add_plot(const std::filesystem::path& directory, const std::string& stem, const std::string& data,
+              const std::string& commands, WrittenFiles& written);
+
 nlohmann::json validation_json(const ValidationReport& report);
 
 }  // namespace gonio::validation

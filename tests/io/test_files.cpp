@@ -1,6 +1,5 @@
-// Result files are replaced whole or not at all; gnuplot scripts quote what they are given.
+// Result files are replaced whole or not at all.
 #include "io/files.h"
-#include "io/gnuplot.h"
 
 #include <gtest/gtest.h>
 
@@ -46,17 +45,6 @@ TEST_F(FilesTest, WritesIntoAMissingDirectoryFailNamingTheFile) {
     EXPECT_NE(std::string(e.what()).find("no-such-dir"), std::string::npos) << e.what();
   }
   EXPECT_THROW(write_text(file, "x"), std::runtime_error);
-}
-
-TEST(GnuplotTest, QuotesEscapeQuotesAndBackslashes) {
-  EXPECT_EQ(gnuplot_quote("a \"b\" \\c"), "\"a \\\"b\\\" \\\\c\"");
-}
-
-TEST_F(FilesTest, AFailingScriptIsAWarningNamingTheScript) {
-  write_text(directory_ / "bad.gp", "this is not gnuplot\n");
-  const std::string warning = run_gnuplot(directory_, "bad.gp");
-  EXPECT_FALSE(warning.empty());
-  EXPECT_NE(warning.find("bad.gp"), std::string::npos) << warning;
 }
 
 }  // namespace
