@@ -1,5 +1,6 @@
 #include "campaign/outputs.h"
 
+#include "campaign/hemisphere_plot.h"
 #include "io/files.h"
 #include "io/gnuplot.h"
 
@@ -59,42 +60,6 @@ std::string light_file_stem(const LightPosition& light) {
 
 bool scan_is(const Campaign& campaign, const PlannedPoint& point, const char* type) {
   return campaign.scans[point.scan].type == type;
-}
-
-// A θ-φ heat map: rows θ, columns φ (row-major values, NaN: not measured), cells ± half steps.
-struct HemisphereMap {
-  std::vector<double> theta_deg, phi_deg;
-  std::vector<double> brdf;  // theta_deg.size() × phi_deg.size()
-  double theta_half_step_deg = 0, phi_half_step_deg = 0, theta_max_deg = 90;
-};
-
-// The plot of a map: STEM.dat and STEM.gp (log colour scale, light and specular directions marked).
-io::PlotJob hemisphere_map_plot(const std::filesystem::path& directory, const std::string& stem,
-                                const LightPosition& light, const HemisphereMap& map) {
-  std::string map_data = fmt::format("# {}\n# phi_r_deg theta_r_deg brdf_per_sr (NaN: not measured)\n", light_label(light));
-  for (std::size_t t = 0; t < map.theta_deg.size(); ++t) {
-    for (std::size_t p = 0; p < map.phi_deg.size(); ++p) {
-      const double v = map.brdf[t * map.phi_deg.size() + p];
-      map_data += fmt::format("{} {} {}\n", map.phi_deg[p], map.theta_deg[t], std::isfinite(v) ? fmt::format("{}", v) : "NaN");
-    }
-    map_data += "\n";
-  }
-  return io::PlotJob{directory, stem, {{stem + ".dat", map_data}},
-                 fmt::format("set title {}\n", gnuplot_quote("Hemisphere BRDF — " + light_label(light))) +
-                 "set xlabel \"φ_r (deg)\"\nset ylabel \"θ_r (deg)\"\n"
-                 "set cblabel \"BRDF (1/sr)\"\nset logscale cb\nset format cb \"10^{%L}\"\n"
-                 "set palette defined (0 \"#000004\", 1 \"#3b0f70\", 2 \"#8c2981\", 3 \"#de4968\", 4 \"#fe9f6d\", "
-                 "5 \"#fcfdbf\")\n" +
-                 fmt::format("set xrange [{}:{}]\nset yrange [{}:{}]\nset xtics 45\nset ytics 15\n", -map.phi_half_step_deg,
-                             360.0 - map.phi_half_step_deg, -map.theta_half_step_deg,
-                             map.theta_max_deg + map.theta_half_step_deg) +
-                 fmt::format("set label 1 \"light\" at {},{} point pointtype 6 pointsize 2 lc rgb \"#00c000\" "
-                             "offset 1,1 front tc rgb \"#00c000\"\n",
-                             light.phi_i_deg, light.theta_i_deg) +
-                 fmt::format("set label 2 \"specular\" at {},{} point pointtype 2 pointsize 2 lc rgb \"#00a0ff\" "
-                             "offset 1,1 front tc rgb \"#00a0ff\"\n",
-                             std::fmod(light.phi_i_deg + 180.0, 360.0), light.theta_i_deg) +
-                 fmt::format("plot \"{}.dat\" using 1:2:3 with image notitle\n", stem)};
 }
 
 // The journaled hemispherical tally of a finished merl point, or nullptr.
@@ -296,13 +261,22 @@ PlotReport write_plots(const std::filesystem::path& directory, const Plan& plan,
                        const std::map<std::size_t, PointResult>& results) {
   PlotReport report;
   std::filesystem::create_directories(directory);
+  std::vector<io::PlotJob> jobs;
   auto brdf_of = [&](const PlannedPoint& point) -> const PointResult* {
     if (point.skip_reason) return nullptr;
     const auto it = results.find(point.index);
     if (it == results.end() || it->second.status != "ok" || !(it->second.brdf > 0.0)) return nullptr;
     return &it->second;  // plottable on a log axis
   };
-  std::vector<io::PlotJob> jobs;
+  // A hemisphere cell's value: NaN where not measured, the reading (0: nothing detected) where measured.
+  auto hemisphere_value = [&](const PlannedPoint& point) {
+    const auto it = point.skip_reason ? results.end() : results.find(point.index);
+    return it == results.end() || it->second.status != "ok" ? std::nan("") : it->second.brdf;
+  };
+  auto plot_hemisphere = [&](const std::string& stem, const LightPosition& light, const HemisphereMap& map) {
+    jobs.push_back(hemisphere_plot(directory, stem, "Hemisphere BRDF — " + light_label(light), map,
+                                   HemisphereMarker{light.theta_i_deg, light.phi_i_deg}));
+  };
 
   // In-plane: one data block per light position (gnuplot `index`).
   std::string data, plot_clauses;
@@ -335,7 +309,7 @@ PlotReport write_plots(const std::filesystem::path& directory, const Plan& plan,
                    plot_clauses + "\n"});
   }
 
-  // Hemisphere maps: a θ-φ heat map per light position (θ rows, φ columns; θr = 0 fills its row).
+  // Hemisphere maps: a polar map per light position (θr = 0 fills the centre disc).
   for (const LightPosition& light : plan.light_positions) {
     std::vector<const PlannedPoint*> points;
     for (std::size_t index : light.points)
@@ -346,8 +320,7 @@ PlotReport write_plots(const std::filesystem::path& directory, const Plan& plan,
     std::map<std::pair<double, double>, double> value;  // (θ, φ) → BRDF, NaN if none
     double normal_value = std::nan("");
     for (const PlannedPoint* point : points) {
-      const PointResult* result = brdf_of(*point);
-      const double v = result ? result->brdf : std::nan("");
+      const double v = hemisphere_value(*point);
       if (point->geometry.theta_r_deg == 0.0) {
         normal_value = v;
       } else {
@@ -363,12 +336,11 @@ PlotReport write_plots(const std::filesystem::path& directory, const Plan& plan,
     for (double theta : thetas)
       for (double phi : phis) {
         const auto it = value.find({theta, phi});
-        map.brdf.push_back(theta == 0.0 ? normal_value : (it == value.end() ? std::nan("") : it->second));
+        map.brdf_per_sr.push_back(theta == 0.0 ? normal_value : (it == value.end() ? std::nan("") : it->second));
       }
     map.theta_half_step_deg = scan.theta_r_step_deg / 2.0;
     map.phi_half_step_deg = scan.phi_r_step_deg / 2.0;
-    map.theta_max_deg = scan.theta_r_max_deg;
-    jobs.push_back(hemisphere_map_plot(directory, "hemisphere_" + light_file_stem(light), light, map));
+    plot_hemisphere("hemisphere_" + light_file_stem(light), light, map);
   }
   // The merl scan's tallies: one map per light position, the tally's bins at their centres.
   for (const LightPosition& light : plan.light_positions) {
@@ -381,12 +353,10 @@ PlotReport write_plots(const std::filesystem::path& directory, const Plan& plan,
       const int theta_bins = (*tally)["theta_bins"].get<int>(), phi_bins = (*tally)["phi_bins"].get<int>();
       for (int t = 0; t < theta_bins; ++t) map.theta_deg.push_back((t + 0.5) * 90.0 / theta_bins);
       for (int p = 0; p < phi_bins; ++p) map.phi_deg.push_back((p + 0.5) * 360.0 / phi_bins);
-      for (const auto& v : (*tally)["brdf"]) map.brdf.push_back(v.is_number() && v.get<double>() > 0.0 ? v.get<double>() : std::nan(""));
+      for (const auto& v : (*tally)["brdf"]) map.brdf_per_sr.push_back(v.is_number() ? v.get<double>() : std::nan(""));
       map.theta_half_step_deg = 45.0 / theta_bins;
       map.phi_half_step_deg = 180.0 / phi_bins;
-      map.theta_max_deg = map.theta_deg.back();
-      const std::string stem = "merl_hemisphere_" + light_file_stem(light);
-      jobs.push_back(hemisphere_map_plot(directory, stem, light, map));
+      plot_hemisphere("merl_hemisphere_" + light_file_stem(light), light, map);
     }
   }
 

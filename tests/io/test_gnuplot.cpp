@@ -2,14 +2,14 @@
 // last output lines); the data files and the script are written in every case.
 #include "io/gnuplot.h"
 
+#include "common/scratch_files.h"
+
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
-#include <sstream>
-#include <unistd.h>
 
 namespace gonio::io {
 namespace {
@@ -17,19 +17,11 @@ namespace {
 using ::testing::HasSubstr;
 using ::testing::StartsWith;
 
-std::string read_all(const std::filesystem::path& file) {
-  std::ifstream in(file, std::ios::binary);
-  std::stringstream text;
-  text << in.rdbuf();
-  return text.str();
-}
+using gonio::testing::read_file;
 
 class GnuplotTest : public ::testing::Test {
  protected:
-  void SetUp() override {
-    directory_ = std::filesystem::temp_directory_path() / ("gonio-gnuplot-" + std::to_string(::getpid()));
-    std::filesystem::create_directories(directory_);
-  }
+  void SetUp() override { directory_ = gonio::testing::fresh_directory("gnuplot"); }
   void TearDown() override { std::filesystem::remove_all(directory_); }
 
   PlotJob line_plot(const std::string& stem) const {
@@ -51,9 +43,9 @@ TEST_F(GnuplotTest, AGoodJobIsAPngBesideItsDataAndScript) {
   ASSERT_TRUE(status.rendered()) << status.message();
   EXPECT_EQ(status.png, directory_ / "curve.png");
   EXPECT_EQ(status.message(), "");
-  EXPECT_THAT(read_all(directory_ / "curve.png"), StartsWith("\x89PNG\r\n\x1a\n"));
-  EXPECT_EQ(read_all(directory_ / "curve.dat"), "0 1\n1 4\n2 9\n");
-  const std::string script = read_all(directory_ / "curve.gp");
+  EXPECT_THAT(read_file(directory_ / "curve.png"), StartsWith("\x89PNG\r\n\x1a\n"));
+  EXPECT_EQ(read_file(directory_ / "curve.dat"), "0 1\n1 4\n2 9\n");
+  const std::string script = read_file(directory_ / "curve.gp");
   EXPECT_THAT(script, StartsWith(png_terminal(320, 240)));
   EXPECT_THAT(script, HasSubstr("set output \"curve.png\"\nplot \"curve.dat\""));
 }
@@ -69,7 +61,7 @@ TEST_F(GnuplotTest, AFailingScriptReportsItsExitCodeAndOutput) {
   EXPECT_THAT(status.message(), HasSubstr("bad.gp"));
   EXPECT_THAT(status.message(), HasSubstr("exit code " + std::to_string(status.exit_code)));
   EXPECT_FALSE(std::filesystem::exists(directory_ / "bad.png"));  // the stale one is gone
-  EXPECT_THAT(read_all(directory_ / "gnuplot.log"), HasSubstr("invalid command"));
+  EXPECT_THAT(read_file(directory_ / "gnuplot.log"), HasSubstr("invalid command"));
 }
 
 TEST_F(GnuplotTest, AScriptThatWritesNoPngFails) {
