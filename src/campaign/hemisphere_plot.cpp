@@ -69,7 +69,8 @@ double HemisphereMarker::y() const { return theta_deg * std::sin(radians_from_de
 
 io::PlotJob hemisphere_plot(const std::filesystem::path& directory, const std::string& stem, const std::string& title,
                             const HemisphereMap& map, const HemisphereMarker& light) {
-  const std::string header = "# " + title + "\n# one polygon per cell (phi_r_deg theta_r_deg brdf_per_sr), each after a comment "
+  const std::string header = "# " + title +
+                             "\n# one polygon per cell (phi_r_deg theta_r_deg brdf_per_sr), each after a comment "
                              "naming the cell by its centre: cell theta_r_deg phi_r_deg brdf_per_sr\n";
   std::string measured = header, nothing_detected = header;
   bool any_measured = false, any_nothing_detected = false;

@@ -16,7 +16,8 @@ namespace gonio::campaign {
 // θ = 0 is cut there, so the cells of the normal fill a disc).
 struct HemisphereMap {
   std::vector<double> theta_deg, phi_deg;
-  std::vector<double> brdf_per_sr;  // theta_deg.size() × phi_deg.size(), row-major; NaN: not measured, 0: nothing detected
+  // theta_deg.size() × phi_deg.size(), row-major; NaN: not measured, 0: nothing detected.
+  std::vector<double> brdf_per_sr;
   double theta_half_step_deg = 0, phi_half_step_deg = 0;
 };
 

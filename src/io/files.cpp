@@ -51,4 +51,13 @@ void write_text(const std::filesystem::path& file, std::string_view text) {
   if (!out) throw std::runtime_error(fmt::format("cannot write {}", file.string()));
 }
 
+std::string last_lines(const std::string& text, int count) {
+  std::size_t end = text.size();
+  while (end > 0 && text[end - 1] == '\n') --end;
+  std::size_t begin = end;
+  for (int seen = 0; begin > 0; --begin)
+    if (text[begin - 1] == '\n' && ++seen == count) break;
+  return text.substr(begin, end - begin);
+}
+
 }  // namespace gonio::io

@@ -17,16 +17,6 @@ extern char** environ;
 namespace gonio::io {
 namespace {
 
-// The last `lines` lines of `text`, without a trailing newline.
-std::string tail_lines(const std::string& text, int lines) {
-  std::size_t end = text.size();
-  while (end > 0 && text[end - 1] == '\n') --end;
-  std::size_t begin = end;
-  for (int seen = 0; begin > 0; --begin)
-    if (text[begin - 1] == '\n' && ++seen == lines) break;
-  return text.substr(begin, end - begin);
-}
-
 void append_to_log(const std::filesystem::path& log, const std::string& text) {
   static std::mutex log_mutex;  // jobs rendered at once in one directory share its log
   std::lock_guard<std::mutex> lock(log_mutex);
@@ -131,8 +121,9 @@ PlotStatus render(const PlotJob& job, const std::string& gnuplot) {
   std::filesystem::remove(status.png);  // gnuplot opens the PNG at `set output`: an empty or partial one
   status.outcome = PlotOutcome::gnuplot_failed;
   status.exit_code = WIFEXITED(run.wait_status) && !exited_zero ? WEXITSTATUS(run.wait_status) : -1;
-  status.output_tail = tail_lines(run.output, 3);
-  if (exited_zero) status.output_tail = "it wrote no PNG" + (status.output_tail.empty() ? "" : "; " + status.output_tail);
+  status.output_tail = last_lines(run.output, 3);
+  if (exited_zero)
+    status.output_tail = "it wrote no PNG" + (status.output_tail.empty() ? "" : "; " + status.output_tail);
   return status;
 }
 

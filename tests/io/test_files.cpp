@@ -1,4 +1,4 @@
-// Result files are replaced whole or not at all.
+// Result files are replaced whole or not at all; a child's output is quoted by its last lines.
 #include "io/files.h"
 
 #include <gtest/gtest.h>
@@ -45,6 +45,13 @@ TEST_F(FilesTest, WritesIntoAMissingDirectoryFailNamingTheFile) {
     EXPECT_NE(std::string(e.what()).find("no-such-dir"), std::string::npos) << e.what();
   }
   EXPECT_THROW(write_text(file, "x"), std::runtime_error);
+}
+
+TEST(LastLinesTest, KeepsTheLastLinesWithoutTheTrailingNewline) {
+  EXPECT_EQ(last_lines("a\nb\nc\nd\n", 2), "c\nd");
+  EXPECT_EQ(last_lines("a\nb", 5), "a\nb");
+  EXPECT_EQ(last_lines("", 3), "");
+  EXPECT_EQ(last_lines("one line\n\n\n", 1), "one line");
 }
 
 }  // namespace
