@@ -43,12 +43,13 @@ std::string run_stderr(const std::string& arguments) {
 TEST(CliModel, ListNamesEveryModelWithItsParameters) {
   const CommandResult text = run("model --list");
   ASSERT_EQ(text.exit_code, 0);
-  for (const char* name : {"cook-torrance-1981", "ward-balanced-aniso", "strauss", "--alpha", "--kappa"})
+  for (const char* name :
+       {"cook-torrance-1981", "ward-balanced-aniso", "strauss", "oren-nayar", "--alpha", "--kappa", "--sigma_deg"})
     EXPECT_NE(text.out.find(name), std::string::npos) << name;
   const CommandResult json = run("model --list --json");
   ASSERT_EQ(json.exit_code, 0);
   const auto list = nlohmann::json::parse(json.out);
-  EXPECT_EQ(list["models"].size(), 14u);
+  EXPECT_EQ(list["models"].size(), 16u);
   EXPECT_EQ(list["models"][0]["name"], "lambert");
   EXPECT_EQ(list["models"][0]["parameters"][0]["name"], "rho");
 }
