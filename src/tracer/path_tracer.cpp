@@ -179,79 +179,30 @@ struct RunContext {
 };
 
 enum class Exit { None, Top, Bottom, SideX, SideY };
+enum class Fate { Escaped, Missed, FellThrough, Truncated };
 
+// Walks the paths of one block of rays, a chunk of kChunk rays at a time:
+//   start_chunk      draw the chunk's rays and trace their first queries as one coherent stream
+//   follow_path      walk one path from its start to its fate:
+//     walk             query, find the valley neighbour, retry after a slip, bounce or wrap, until
+//                      the path escapes, misses, falls through or is truncated
+//   apply_deferred_fresnel   the reflectances of all the chunk's bounces at once, then each path's
+//   finish_path      a path's energy into the tallies, its escaping ray to the sink
+// One walker per block, on one thread: it holds the chunk's state and the tallies it adds to.
 template <class Facets>
-void trace_block(const RunContext& run, const Facets& facets, std::uint64_t first_ray, std::uint64_t end_ray,
-                 EnergyTally& tally, EscapeSink* sink) {
-  FlushDenormals flush_denormals;
-  const SurfaceScene& scene = *run.scene;
-  const TraceTarget& target = *run.target;
-  const TraceSettings& settings = *run.settings;
-  const std::size_t wavelengths = facets.wavelengths();
-  const glm::dvec3 lower = scene.lower(), upper = scene.upper();
-  const glm::dvec2 period = scene.period();
-  const bool periodic = scene.periodic();
-  const bool diffuse = target.response == SurfaceResponse::Lambertian;
-  // A point of a periodic tile's ray, moved by whole periods into the tile (the same ray).
-  const auto move_into_tile = [&](glm::dvec3& point) {
-    if (point.x < lower.x || point.x >= upper.x) point.x -= period.x * std::floor((point.x - lower.x) / period.x);
-    if (point.y < lower.y || point.y >= upper.y) point.y -= period.y * std::floor((point.y - lower.y) / period.y);
-  };
+class PathWalker {
+ public:
+  PathWalker(const RunContext& run, const Facets& facets, EnergyTally& tally, EscapeSink* sink);
+  PathWalker(const PathWalker&) = delete;  // filter_context_ points into the walker
+  PathWalker& operator=(const PathWalker&) = delete;
 
-  RayFilterState filter_state;
-  FilterContext filter_context;
-  rtcInitIntersectContext(&filter_context.embree);
-  filter_context.rays = &filter_state;
+  // Traces rays [chunk, chunk + chunk_rays), chunk_rays ≤ kChunk, in ray order.
+  void trace_chunk(std::uint64_t chunk, std::size_t chunk_rays);
 
-  // Where a ray at `point` going `direction` leaves the tracer's box if it hits nothing.
-  const auto box_exit = [&](const glm::dvec3& point, const glm::dvec3& direction, Exit& exit) {
-    double t_exit = std::numeric_limits<double>::infinity();
-    exit = Exit::None;
-    const auto consider = [&](double t, Exit which) {
-      if (t < t_exit) t_exit = t, exit = which;
-    };
-    if (direction.x > 0.0) consider((upper.x - point.x) / direction.x, Exit::SideX);
-    if (direction.x < 0.0) consider((lower.x - point.x) / direction.x, Exit::SideX);
-    if (direction.y > 0.0) consider((upper.y - point.y) / direction.y, Exit::SideY);
-    if (direction.y < 0.0) consider((lower.y - point.y) / direction.y, Exit::SideY);
-    if (direction.z > 0.0) consider((upper.z - point.z) / direction.z, Exit::Top);
-    if (direction.z < 0.0) consider((lower.z - point.z) / direction.z, Exit::Bottom);
-    return std::max(t_exit, 0.0);
-  };
-  // A query from `point`, backed up along the ray, that ends a little past where the ray leaves the
-  // box (`t_exit`, by `exit`). On a surface constant along y, when that exit is a y wrap plane, it
-  // goes half the scene's overlap further (SurfaceScene::y_overlap): a facet met just beyond the
-  // plane, inside a triangle there, is found whatever the rounding of a ray nearly parallel to it.
-  const auto make_query = [&](const glm::dvec3& point, const glm::dvec3& direction, double back_up, double t_exit,
-                              Exit exit) {
-    if (exit == Exit::SideY && run.seam_reach_y > 0.0) t_exit += run.seam_reach_y / std::abs(direction.y);
-    const glm::dvec3 origin = point - back_up * direction;
-    RTCRayHit query;
-    query.ray.org_x = static_cast<float>(origin.x);
-    query.ray.org_y = static_cast<float>(origin.y);
-    query.ray.org_z = static_cast<float>(origin.z);
-    query.ray.dir_x = static_cast<float>(direction.x);
-    query.ray.dir_y = static_cast<float>(direction.y);
-    query.ray.dir_z = static_cast<float>(direction.z);
-    query.ray.tnear = 0.0f;
-    // A little past the exit, so a hit on a facet's border edge at the wrap plane is not lost.
-    // Nothing lies below the box floor, so a query leaving by it goes on without end: a ray that
-    // meets a valley on the floor nearly parallel to its facets has a float t rounded by up to
-    // ~1e-7·scale/|d·n| past the exit (rays grazing along a groove's valley fell through so).
-    query.ray.tfar = exit == Exit::Bottom ? std::numeric_limits<float>::infinity()
-                                          : static_cast<float>(back_up + t_exit + run.back_up);
-    query.ray.time = 0.0f;
-    query.ray.mask = 0xFFFFFFFFu;
-    query.ray.id = 0;
-    query.ray.flags = 0;
-    query.hit.geomID = RTC_INVALID_GEOMETRY_ID;
-    query.hit.instID[0] = RTC_INVALID_GEOMETRY_ID;
-    return query;
-  };
+  static constexpr std::size_t kChunk = 64;
 
-  // Rays start in chunks: the chunk's first queries (from above the tile, in ray order, so
-  // spatially coherent with the default strata) go to Embree as one coherent stream, and the
-  // records of the facets they hit are fetched while the paths before them are followed.
+ private:
+  // A ray as drawn at the start of its chunk, and where its first query leaves the box.
   struct PathStart {
     RayRandomStream random{0, 0};
     RayFrame cavity_frame;
@@ -260,390 +211,623 @@ void trace_block(const RunContext& run, const Facets& facets, std::uint64_t firs
     Exit exit = Exit::None;
     bool below_horizon = false;
   };
-  constexpr std::size_t kChunk = 64;
-  std::array<PathStart, kChunk> starts;
-  std::array<RTCRayHit, kChunk> first_queries;
-  RTCIntersectContext coherent_context;
-  rtcInitIntersectContext(&coherent_context);
-  coherent_context.flags = RTC_INTERSECT_CONTEXT_FLAG_COHERENT;
-
-  // Without a cavity or an incident direction per ray, every ray starts in the same direction and
-  // at the same offset from the point it aims at: computed once, not per ray.
-  const bool common_start = !target.frame_per_ray && !settings.incident_direction_per_ray;
-  const glm::dvec3 common_direction = glm::normalize(target.frame.scene_from_sample * run.towards_surface_sample);
-  // The plane the entry points lie on. A finite mesh's beam fills its bounding rectangle on the
-  // sample plane, the box's floor: aimed at the box's top instead, an oblique beam lands h·tan θi
-  // beside the floor, and misses a mesh taller than its width / tan θi almost entirely. A periodic
-  // tile's entry points are uniform over the tile at any height; its top keeps the starts short.
-  const double aim_z = periodic ? upper.z : lower.z;
-  const glm::dvec3 common_offset = common_direction * ((scene.start_height() - aim_z) / common_direction.z);
-
-  enum class Fate { Escaped, Missed, FellThrough, Truncated };
-  std::array<double, kMaxWavelengths> weights;
-  // A path's energy, once it has ended: into the tallies, and the escaping rays to the sink.
-  const auto finish_path = [&](std::uint64_t ray, Fate fate, int bounces, const RayFrame& frame,
-                               const glm::dvec3& direction) {
-    switch (fate) {
-      case Fate::Escaped: {
-        for (std::size_t w = 0; w < wavelengths; ++w) tally.escaped[w] += weights[w];
-        if (settings.tally_bounce_energy) {
-          if (tally.bounce_energy.size() <= static_cast<std::size_t>(bounces)) {
-            tally.bounce_energy.resize(bounces + 1, std::vector<double>(wavelengths, 0.0));
-          }
-          for (std::size_t w = 0; w < wavelengths; ++w) tally.bounce_energy[bounces][w] += weights[w];
-        }
-        if (sink) {
-          const glm::dvec3 sample_direction = glm::normalize(frame.sample_from_scene * direction);
-          sink->record({ray, sample_direction, bounces, std::span<const double>(weights.data(), wavelengths)});
-        }
-        break;
-      }
-      case Fate::Missed:
-        for (std::size_t w = 0; w < wavelengths; ++w) tally.missed[w] += weights[w];
-        break;
-      case Fate::FellThrough:
-        for (std::size_t w = 0; w < wavelengths; ++w) tally.leaked[w] += weights[w];
-        break;
-      case Fate::Truncated:
-        ++tally.truncated_rays;
-        for (std::size_t w = 0; w < wavelengths; ++w) tally.truncated[w] += weights[w];
-        break;
-    }
-  };
-  // Fresnel weights are applied once the chunk's paths have been followed, to all their bounces
-  // together: a weight never steers a path, and evaluations that do not depend on each other
-  // overlap in the core, where one between two queries (two square roots and two divisions in a
-  // chain) holds it up. Each path's arithmetic and the order of the sums are unchanged.
-  const bool deferred_fresnel = Facets::kFresnel && !diffuse;
+  // How a path ended, kept until the chunk's Fresnel weights are known.
   struct PathEnd {
     Fate fate = Fate::Missed;
     int bounces = 0;  // the path's cosines are the next `bounces` in the chunk's list
     glm::dvec3 direction{0.0};
   };
-  std::array<PathEnd, kChunk> ends;
-  std::vector<double> cosines, reflectances;  // of the chunk's bounces, in path order
-  std::vector<double> path_weights;           // of the chunk's paths once they have ended
-  for (std::uint64_t chunk = first_ray; chunk < end_ray; chunk += kChunk) {
-    cosines.clear();
-    const std::size_t chunk_rays = static_cast<std::size_t>(std::min<std::uint64_t>(kChunk, end_ray - chunk));
-    for (std::size_t i = 0; i < chunk_rays; ++i) {
-      const std::uint64_t ray = chunk + i;
-      PathStart& start = starts[i];
-      start.random = RayRandomStream(settings.seed, ray);
-      start.below_horizon = false;
-      RayRandomStream& random = start.random;
-      // Draw order per ray: [frame point (V-cavity)], [incident direction], origin u0, u1,
-      // [diffuse bounces 2 each]. Each hook draws from the ray's stream only if it wants to.
-      if (target.frame_per_ray) {
-        const glm::dvec2 u =
-            settings.frame_point ? settings.frame_point(ray, random) : glm::dvec2(random.uniform(), random.uniform());
-        start.cavity_frame = target.frame_per_ray(u);
-      }
-      const RayFrame& frame = target.frame_per_ray ? start.cavity_frame : target.frame;
-      glm::dvec3 towards_surface = run.towards_surface_sample;
-      if (settings.incident_direction_per_ray) {
-        const glm::dvec3 wi = settings.incident_direction_per_ray(ray, random);
-        if (!(wi.z > 0.0)) {  // from below the horizon: never reaches the sample
-          start.below_horizon = true;
-          first_queries[i] = make_query(glm::dvec3(0.0), glm::dvec3(0.0, 0.0, -1.0), 0.0, 0.0, Exit::None);
-          first_queries[i].ray.tfar = -1.0f;  // inactive: Embree skips a ray with tfar < tnear
-          continue;
-        }
-        towards_surface = -glm::normalize(wi);
-      }
-      glm::dvec3& direction = start.direction;
-      direction = common_start ? common_direction : glm::normalize(frame.scene_from_sample * towards_surface);
-      glm::dvec2 entry;
-      if (settings.entry_point) {
-        entry = settings.entry_point(ray, random);
-      } else {
-        const double jitter_x = random.uniform();
-        entry = run.strata.point(ray, {jitter_x, random.uniform()});
-      }
-      // The beam is infinite for a periodic tile (entry points uniform over the tile) and fills the
-      // mesh's bounding rectangle on its floor otherwise. The ray starts above every vertex, on its
-      // way to the entry point (beside the box, for a finite mesh under an oblique beam).
-      const glm::dvec3 aim(lower.x + entry.x * (upper.x - lower.x), lower.y + entry.y * (upper.y - lower.y), aim_z);
-      glm::dvec3& point = start.point;
-      point = aim + (common_start ? common_offset : direction * ((scene.start_height() - aim_z) / direction.z));
-      if (periodic) move_into_tile(point);
-      start.t_exit = box_exit(point, direction, start.exit);
-      first_queries[i] = make_query(point, direction, 0.0, start.t_exit, start.exit);
-    }
-    rtcIntersect1M(scene.get(), &coherent_context, first_queries.data(), static_cast<unsigned>(chunk_rays),
-                   sizeof(RTCRayHit));
-    for (std::size_t i = 0; i < chunk_rays; ++i) {
-      if (first_queries[i].hit.geomID != RTC_INVALID_GEOMETRY_ID) scene.prefetch(first_queries[i].hit.primID);
-    }
+  // Where the path's current run of queries began (its start, or its last bounce point): a query
+  // that slipped past a vertex may be noticed only after the ray has wrapped around the tile, so
+  // the whole run is asked again, from beside its start.
+  struct RunStart {
+    glm::dvec3 point{0.0};
+    std::uint32_t triangle = UINT32_MAX;  // the facet it lies on (none at the ray's start)
+    std::uint64_t wraps = 0;
+  };
+  // The path being walked.
+  struct Path {
+    const PathStart& start;
+    const RTCRayHit& streamed_query;  // its first query, traced by the chunk's stream
+    const RayFrame& frame;
+    RayRandomStream& random;
+    glm::dvec3 direction, point;
+    bool next_query_streamed = true;  // the next query is streamed_query
+    int bounces = 0;
+    std::uint32_t previous_triangle = UINT32_MAX;
+    bool near_border = false;   // the bounce point, on previous_triangle (SurfaceScene::near_border)
+    double clear_radius = 0.0;  // and SurfaceScene::clear_radius there
+    std::uint64_t wraps = 0;
+    bool leaked = false;
+    RunStart run_start;
+    int slip_retries = 0;  // of the current run
 
-    for (std::size_t i = 0; i < chunk_rays; ++i) {
-      const std::uint64_t ray = chunk + i;
-      PathStart& start = starts[i];
-      if (start.below_horizon) {
-        if (deferred_fresnel) {
-          ends[i] = {Fate::Missed, 0, glm::dvec3(0.0)};
-        } else {
-          std::fill_n(weights.begin(), wavelengths, 1.0);
-          finish_path(ray, Fate::Missed, 0, target.frame, glm::dvec3(0.0));
-        }
+    bool from_above() const { return bounces == 0 && wraps == 0; }
+    bool after_wrap() const { return wraps > 0 && previous_triangle == UINT32_MAX; }
+    // Leaves a bounce point clear of its triangle's border: from the point lifted off the facet.
+    bool lifted() const { return previous_triangle != UINT32_MAX && !near_border; }
+  };
+  // The part of the ray the next query covers: from `back_up` behind the path's point to where
+  // the ray leaves the box (t_exit, by `exit`) if it hits nothing.
+  struct Segment {
+    Exit exit = Exit::None;
+    double t_exit = 0.0;
+    double back_up = 0.0;
+  };
+  struct Answer {
+    RTCRayHit query;
+    bool filtered = false;  // asked with the intersection filter (which notes back faces crossed)
+  };
+  // The surface the segment meets first, if any: Embree's hit or a valley neighbour's.
+  struct SurfaceHit {
+    bool found = false;
+    std::uint32_t triangle = UINT32_MAX;
+    double u = 0.0, v = 0.0;
+    double t_end = 0.0;  // along the query, where the segment ends: the hit, or the box exit
+  };
+
+  void start_chunk(std::uint64_t chunk, std::size_t chunk_rays);
+  void start_path(std::uint64_t ray, PathStart& start, RTCRayHit& first_query);
+  void follow_path(std::uint64_t ray, std::size_t i);
+  Fate walk(Path& path);
+  Segment next_segment(const Path& path) const;
+  Answer query(const Path& path, const Segment& segment);
+  RTCRayHit query_without_filter(const Path& path, const Segment& segment, bool lifted);
+  RTCRayHit query_with_filter(const Path& path, const Segment& segment);
+  bool filter_would_reject(const Path& path, const RTCRayHit& query, float window) const;
+  SurfaceHit first_surface(const Answer& answer, const Segment& segment) const;
+  void find_valley_neighbour(const Path& path, const Segment& segment, SurfaceHit& hit) const;
+  bool slipped(const Answer& answer, const SurfaceHit& hit, const Segment& segment) const;
+  bool crossed_a_facet_from_behind(const Answer& answer, const SurfaceHit& hit, const Segment& segment) const;
+  void retry_after_slip(Path& path);
+  void bounce(Path& path, const SurfaceHit& hit);
+  void reflect(Path& path, const glm::dvec3& normal);
+  bool wrap(Path& path, const Segment& segment) const;
+  void apply_deferred_fresnel(std::uint64_t chunk, std::size_t chunk_rays);
+  void finish_path(std::uint64_t ray, Fate fate, int bounces, const RayFrame& frame, const glm::dvec3& direction);
+
+  double box_exit(const glm::dvec3& point, const glm::dvec3& direction, Exit& exit) const;
+  RTCRayHit make_query(const glm::dvec3& point, const glm::dvec3& direction, double back_up, double t_exit,
+                       Exit exit) const;
+  void move_into_tile(glm::dvec3& point) const;
+  const RayFrame& frame_of(const PathStart& start) const {
+    return target_.frame_per_ray ? start.cavity_frame : target_.frame;
+  }
+
+  const RunContext& run_;
+  const Facets& facets_;
+  const SurfaceScene& scene_;
+  const TraceTarget& target_;
+  const TraceSettings& settings_;
+  EnergyTally& tally_;
+  EscapeSink* sink_;
+  const std::size_t wavelengths_;
+  const glm::dvec3 lower_, upper_;
+  const glm::dvec2 period_;
+  const bool periodic_;
+  const bool diffuse_;
+  // Fresnel weights are applied once the chunk's paths have been followed, to all their bounces
+  // together: a weight never steers a path, and evaluations that do not depend on each other
+  // overlap in the core, where one between two queries (two square roots and two divisions in a
+  // chain) holds it up. Each path's arithmetic and the order of the sums are unchanged.
+  const bool deferred_fresnel_;
+  // Without a cavity or an incident direction per ray, every ray starts in the same direction and
+  // at the same offset from the point it aims at: computed once, not per ray.
+  const bool common_start_;
+  const glm::dvec3 common_direction_;
+  // The plane the entry points lie on. A finite mesh's beam fills its bounding rectangle on the
+  // sample plane, the box's floor: aimed at the box's top instead, an oblique beam lands h·tan θi
+  // beside the floor, and misses a mesh taller than its width / tan θi almost entirely. A periodic
+  // tile's entry points are uniform over the tile at any height; its top keeps the starts short.
+  const double aim_z_;
+  const glm::dvec3 common_offset_;
+
+  RayFilterState filter_state_;
+  FilterContext filter_context_;
+  RTCIntersectContext coherent_context_;
+  std::array<PathStart, kChunk> starts_;
+  std::array<RTCRayHit, kChunk> first_queries_;
+  std::array<PathEnd, kChunk> ends_;
+  std::array<double, kMaxWavelengths> weights_;  // of the path being walked or finished
+  std::vector<double> cosines_, reflectances_;   // of the chunk's bounces, in path order
+  std::vector<double> path_weights_;             // of the chunk's paths once they have ended
+};
+
+template <class Facets>
+PathWalker<Facets>::PathWalker(const RunContext& run, const Facets& facets, EnergyTally& tally, EscapeSink* sink)
+    : run_(run),
+      facets_(facets),
+      scene_(*run.scene),
+      target_(*run.target),
+      settings_(*run.settings),
+      tally_(tally),
+      sink_(sink),
+      wavelengths_(facets.wavelengths()),
+      lower_(scene_.lower()),
+      upper_(scene_.upper()),
+      period_(scene_.period()),
+      periodic_(scene_.periodic()),
+      diffuse_(target_.response == SurfaceResponse::Lambertian),
+      deferred_fresnel_(Facets::kFresnel && !diffuse_),
+      common_start_(!target_.frame_per_ray && !settings_.incident_direction_per_ray),
+      common_direction_(glm::normalize(target_.frame.scene_from_sample * run.towards_surface_sample)),
+      aim_z_(periodic_ ? upper_.z : lower_.z),
+      common_offset_(common_direction_ * ((scene_.start_height() - aim_z_) / common_direction_.z)) {
+  rtcInitIntersectContext(&filter_context_.embree);
+  filter_context_.rays = &filter_state_;
+  rtcInitIntersectContext(&coherent_context_);
+  coherent_context_.flags = RTC_INTERSECT_CONTEXT_FLAG_COHERENT;
+}
+
+template <class Facets>
+void PathWalker<Facets>::trace_chunk(std::uint64_t chunk, std::size_t chunk_rays) {
+  start_chunk(chunk, chunk_rays);
+  for (std::size_t i = 0; i < chunk_rays; ++i) follow_path(chunk + i, i);
+  if constexpr (Facets::kFresnel) {
+    if (deferred_fresnel_) apply_deferred_fresnel(chunk, chunk_rays);
+  }
+}
+
+// The chunk's first queries (from above the tile, in ray order, so spatially coherent with the
+// default strata) go to Embree as one coherent stream, and the records of the facets they hit are
+// fetched while the paths before them are followed.
+template <class Facets>
+void PathWalker<Facets>::start_chunk(std::uint64_t chunk, std::size_t chunk_rays) {
+  cosines_.clear();
+  for (std::size_t i = 0; i < chunk_rays; ++i) start_path(chunk + i, starts_[i], first_queries_[i]);
+  rtcIntersect1M(scene_.get(), &coherent_context_, first_queries_.data(), static_cast<unsigned>(chunk_rays),
+                 sizeof(RTCRayHit));
+  for (std::size_t i = 0; i < chunk_rays; ++i) {
+    if (first_queries_[i].hit.geomID != RTC_INVALID_GEOMETRY_ID) scene_.prefetch(first_queries_[i].hit.primID);
+  }
+}
+
+// Draws ray `ray`'s start, above every vertex, and its first query. Draw order per ray: [frame
+// point (V-cavity)], [incident direction], origin u0, u1, [diffuse bounces 2 each]. Each hook
+// draws from the ray's stream only if it wants to.
+template <class Facets>
+void PathWalker<Facets>::start_path(std::uint64_t ray, PathStart& start, RTCRayHit& first_query) {
+  start.random = RayRandomStream(settings_.seed, ray);
+  start.below_horizon = false;
+  RayRandomStream& random = start.random;
+  if (target_.frame_per_ray) {
+    const glm::dvec2 u =
+        settings_.frame_point ? settings_.frame_point(ray, random) : glm::dvec2(random.uniform(), random.uniform());
+    start.cavity_frame = target_.frame_per_ray(u);
+  }
+  const RayFrame& frame = frame_of(start);
+  glm::dvec3 towards_surface = run_.towards_surface_sample;
+  if (settings_.incident_direction_per_ray) {
+    const glm::dvec3 wi = settings_.incident_direction_per_ray(ray, random);
+    if (!(wi.z > 0.0)) {  // from below the horizon: never reaches the sample
+      start.below_horizon = true;
+      first_query = make_query(glm::dvec3(0.0), glm::dvec3(0.0, 0.0, -1.0), 0.0, 0.0, Exit::None);
+      first_query.ray.tfar = -1.0f;  // inactive: Embree skips a ray with tfar < tnear
+      return;
+    }
+    towards_surface = -glm::normalize(wi);
+  }
+  glm::dvec3& direction = start.direction;
+  direction = common_start_ ? common_direction_ : glm::normalize(frame.scene_from_sample * towards_surface);
+  glm::dvec2 entry;
+  if (settings_.entry_point) {
+    entry = settings_.entry_point(ray, random);
+  } else {
+    const double jitter_x = random.uniform();
+    entry = run_.strata.point(ray, {jitter_x, random.uniform()});
+  }
+  // The beam is infinite for a periodic tile (entry points uniform over the tile) and fills the
+  // mesh's bounding rectangle on its floor otherwise. The ray starts above every vertex, on its
+  // way to the entry point (beside the box, for a finite mesh under an oblique beam).
+  const glm::dvec3 aim(lower_.x + entry.x * (upper_.x - lower_.x), lower_.y + entry.y * (upper_.y - lower_.y), aim_z_);
+  glm::dvec3& point = start.point;
+  point = aim + (common_start_ ? common_offset_ : direction * ((scene_.start_height() - aim_z_) / direction.z));
+  if (periodic_) move_into_tile(point);
+  start.t_exit = box_exit(point, direction, start.exit);
+  first_query = make_query(point, direction, 0.0, start.t_exit, start.exit);
+}
+
+// One path from its start to its fate; its energy is tallied now, or with the chunk's Fresnel.
+template <class Facets>
+void PathWalker<Facets>::follow_path(std::uint64_t ray, std::size_t i) {
+  const PathStart& start = starts_[i];
+  if (start.below_horizon) {
+    if (deferred_fresnel_) {
+      ends_[i] = {Fate::Missed, 0, glm::dvec3(0.0)};
+    } else {
+      std::fill_n(weights_.begin(), wavelengths_, 1.0);
+      finish_path(ray, Fate::Missed, 0, target_.frame, glm::dvec3(0.0));
+    }
+    return;
+  }
+  const RayFrame& frame = frame_of(start);
+  Path path{.start = start,
+            .streamed_query = first_queries_[i],
+            .frame = frame,
+            .random = starts_[i].random,
+            .direction = start.direction,
+            .point = start.point,
+            .run_start = {start.point, UINT32_MAX, 0}};
+  std::fill_n(weights_.begin(), wavelengths_, 1.0);
+  const Fate fate = walk(path);
+  if (path.leaked || fate == Fate::FellThrough) ++tally_.leaked_rays;
+  tally_.max_bounces_seen = std::max<std::uint64_t>(tally_.max_bounces_seen, path.bounces);
+  if (deferred_fresnel_) {
+    ends_[i] = {fate, path.bounces, path.direction};
+  } else {
+    finish_path(ray, fate, path.bounces, frame, path.direction);
+  }
+}
+
+// The path, query by query: each meets a facet (a bounce), or leaves the box (escaped, missed,
+// fallen through, or wrapped around the tile to go on from its opposite side).
+template <class Facets>
+Fate PathWalker<Facets>::walk(Path& path) {
+  while (true) {
+    if (path.direction.z >= 0.0 && path.point.z >= upper_.z) return Fate::Escaped;  // above every facet, going up
+    const Segment segment = next_segment(path);
+    const Answer answer = query(path, segment);
+    path.next_query_streamed = false;
+    SurfaceHit hit = first_surface(answer, segment);
+    if (path.previous_triangle != UINT32_MAX && path.near_border) find_valley_neighbour(path, segment, hit);
+    if (slipped(answer, hit, segment)) [[unlikely]] {
+      if (path.slip_retries < kSlipRetries) {
+        retry_after_slip(path);
         continue;
       }
-      RayRandomStream& random = start.random;
-      const RayFrame& frame = target.frame_per_ray ? start.cavity_frame : target.frame;
-      glm::dvec3 direction = start.direction, point = start.point;
-      bool first_query_done = true;  // by the chunk's stream
-      std::fill_n(weights.begin(), wavelengths, 1.0);
-      int bounces = 0;
-      std::uint32_t previous_triangle = UINT32_MAX;
-      bool near_border = false;  // the bounce point, on previous_triangle (SurfaceScene::near_border)
-      double clear_radius = 0.0;  // and SurfaceScene::clear_radius there
-      std::uint64_t wraps = 0;
-      bool leaked = false;
-      // Where the path's current run of queries began (its start, or its last bounce point): a
-      // query that slipped past a vertex (`slipped`, below) may be noticed only after the ray has
-      // wrapped around the tile, so the whole run is asked again, from beside its start.
-      struct RunStart {
-        glm::dvec3 point{0.0};
-        std::uint32_t triangle = UINT32_MAX;  // the facet it lies on (none at the ray's start)
-        std::uint64_t wraps = 0;
-      } run_start{point, UINT32_MAX, 0};
-      int slip_retries = 0;  // of the current run
-
-      Fate fate;
-      while (true) {
-        if (direction.z >= 0.0 && point.z >= upper.z) {  // above every facet, going up: gone
-          fate = Fate::Escaped;
-          break;
-        }
-        // Where the ray leaves the tracer's box if it hits nothing.
-        Exit exit = start.exit;
-        const double t_exit = first_query_done ? start.t_exit : box_exit(point, direction, exit);
-
-        const bool after_wrap = wraps > 0 && previous_triangle == UINT32_MAX;
-        const double back_up = after_wrap ? run.wrap_back_up : (bounces > 0 ? run.back_up : 0.0);
-        // Most queries first go without the filter: the first one (from above every facet), one
-        // after a wrap (from outside the tile) and one from a bounce point clear of its triangle's
-        // border (from the point lifted off the facet, SurfaceScene::lift). If the nearest hit is
-        // then a front face beyond the back-up window and not the facet just left, or there is
-        // none, the filter would have rejected nothing before it: the answer is the filtered
-        // query's. Otherwise (a back face, an overhang, a grazing re-hit) the query is asked again
-        // with the filter and the back-up, which also notes a leak.
-        const bool lifted = previous_triangle != UINT32_MAX && !near_border;
-        const bool from_above = bounces == 0 && wraps == 0;
-        RTCRayHit query;
-        bool filtered = false;
-        const auto ask_with_filter = [&] {
-          filter_state.bounce_point = point;
-          filter_state.back_window = static_cast<float>(back_up);
-          filter_state.previous_triangle = previous_triangle;
-          filter_state.nearest_back_face_t = std::numeric_limits<float>::infinity();
-          query = make_query(point, direction, back_up, t_exit, exit);
-          filter_context.embree.filter = filter_hits;
-          rtcIntersect1(scene.get(), &filter_context.embree, &query);
-          ++tally.embree_queries;
-          ++tally.filtered_queries;
-          filtered = true;
-        };
-        if (from_above || after_wrap || lifted) {
-          if (first_query_done) {
-            query = first_queries[i];  // traced by the chunk's stream
-          } else {
-            if (lifted) {
-              // The lifted origin may be up to lift·|n_i|/|d_i| further than the bounce point from
-              // the plane the ray leaves the box by (axis i): the query goes that much further, or
-              // a hit just inside that plane (across a valley on the box floor, say) would be lost.
-              const glm::dvec3& normal = scene.normal(previous_triangle);
-              const int axis = exit == Exit::SideX ? 0 : (exit == Exit::SideY ? 1 : 2);
-              const double lifted_exit =
-                  exit == Exit::None ? t_exit : t_exit + scene.lift() * std::abs(normal[axis] / direction[axis]);
-              query = make_query(point + scene.lift() * normal, direction, 0.0, lifted_exit, exit);
-              const double clear_start = scene.clear_start(clear_radius, direction);
-              query.ray.tnear = std::min(query.ray.tfar, static_cast<float>(clear_start));
-            } else {
-              query = make_query(point, direction, back_up, t_exit, exit);
-            }
-            filter_context.embree.filter = nullptr;
-            rtcIntersect1(scene.get(), &filter_context.embree, &query);
-          }
-          ++tally.embree_queries;
-          const float window = lifted ? 0.0f : static_cast<float>(back_up);
-          if (query.hit.geomID != RTC_INVALID_GEOMETRY_ID &&
-              (query.ray.tfar < window || query.hit.primID == previous_triangle ||
-               glm::dot(glm::dvec3(query.ray.dir_x, query.ray.dir_y, query.ray.dir_z),
-                        scene.normal(query.hit.primID)) >= 0.0)) {
-            ask_with_filter();
-          }
-        } else {
-          ask_with_filter();
-        }
-        first_query_done = false;
-
-        bool hit = query.hit.geomID != RTC_INVALID_GEOMETRY_ID;
-        std::uint32_t triangle = query.hit.primID;
-        double hit_u = query.hit.u, hit_v = query.hit.v;
-        double t_end = hit ? query.ray.tfar : back_up + t_exit;
-        // A bounce point near its triangle's border may be closer to a valley line than the float
-        // ray can resolve: the facet across the valley is intersected in double.
-        if (previous_triangle != UINT32_MAX && near_border) {
-          const SurfaceScene::NeighbourHit neighbour =
-              scene.nearest_concave_neighbour_hit(previous_triangle, point, direction);
-          // (With no Embree hit, t_end is where the ray leaves the box: 0 from a valley on its floor.)
-          if (neighbour.triangle != UINT32_MAX && (!hit || back_up + neighbour.t < t_end)) {
-            hit = true;
-            triangle = neighbour.triangle;
-            hit_u = neighbour.u, hit_v = neighbour.v;
-            t_end = back_up + neighbour.t;
-          }
-        }
-
-        // Did the float ray slip into the material? Embree's robust test is watertight across
-        // edges, not at vertices: a ray within ~0.1 float rounding of a vertex can miss every
-        // triangle around it (so can one crossing a wrap plane right at a rim on the border, whose
-        // facet beyond has its edge there). The ray then goes on under the surface: it falls
-        // through a periodic tile, or crosses a facet from behind (a back face beyond the facet
-        // just left) before its hit, deeper inside that facet than rounding. (A ray that only
-        // touched the surface, skimming a ridge within rounding, crosses it at its border.)
-        const auto crossed_a_facet_from_behind = [&] {
-          const float crossed = filter_state.nearest_back_face_t;
-          if (!(filtered && crossed > back_up + run.back_up && crossed < t_end - run.back_up)) return false;
-          const glm::dvec3 origin(query.ray.org_x, query.ray.org_y, query.ray.org_z);
-          const glm::dvec3 ray_direction(query.ray.dir_x, query.ray.dir_y, query.ray.dir_z);
-          const std::uint32_t facet = filter_state.nearest_back_face;
-          const double touch = kTouchRoundings * scene.rounding() / std::abs(glm::dot(ray_direction, scene.normal(facet)));
-          return scene.crossing_depth(facet, origin, ray_direction) > touch;
-        };
-        const bool slipped = hit ? crossed_a_facet_from_behind() : periodic && exit == Exit::Bottom;
-        if (slipped) [[unlikely]] {
-          if (slip_retries < kSlipRetries) {
-            // The slip may lie before a wrap: the whole run again, from its start moved off the
-            // ray's line by a lift or more, in front of the facet it leaves (if any). From a bounce
-            // point its first query goes with the filter and the facets across valleys in double.
-            previous_triangle = run_start.triangle;
-            const glm::dvec3 off_facet =
-                previous_triangle == UINT32_MAX ? glm::dvec3(0.0) : scene.normal(previous_triangle);
-            point = run_start.point + slip_retry_offset(direction, off_facet, slip_retries) * scene.lift();
-            if (previous_triangle == UINT32_MAX && periodic) move_into_tile(point);  // the ray's start
-            wraps = run_start.wraps;
-            near_border = previous_triangle != UINT32_MAX;
-            clear_radius = 0.0;
-            first_query_done = false;
-            ++slip_retries;
-            ++tally.slip_retries;
-            continue;
-          }
-          if (hit) leaked = true;  // (no hit: it falls through, below)
-        }
-
-        if (hit) {
-          if (bounces == settings.max_bounces) {
-            fate = Fate::Truncated;
-            break;
-          }
-          ++bounces;
-          // A hit on a border copy lands on its tile triangle, a period away, at the same
-          // barycentric coordinates: like a wrap, but Embree saw the valley as one watertight edge.
-          triangle = scene.tile_triangle(triangle);
-          point = scene.point_on_triangle(triangle, hit_u, hit_v);
-          if (run.seam_reach_y > 0.0) {  // met past a y wrap plane: the same point of the surface a period back
-            if (point.y < lower.y) point.y += period.y;
-            if (point.y >= upper.y) point.y -= period.y;
-          }
-          near_border = scene.near_border(triangle, hit_u, hit_v);
-          clear_radius = scene.clear_radius(triangle, hit_u, hit_v);
-          const glm::dvec3& normal = scene.normal(triangle);  // front side = the side the ray came from
-          if (diffuse) {
-            const double albedo = target.lambertian_albedo;
-            for (std::size_t w = 0; w < wavelengths; ++w) {
-              tally.absorbed[w] += weights[w] * (1.0 - albedo);
-              weights[w] *= albedo;
-            }
-            const double v0 = random.uniform(), v1 = random.uniform();
-            const glm::dvec3 sample_normal = glm::normalize(frame.sample_normal_from_scene * normal);
-            direction = glm::normalize(frame.scene_from_sample * cosine_weighted_direction(sample_normal, v0, v1));
-          } else if (frame.orthonormal) {
-            if constexpr (Facets::kFresnel) cosines.push_back(-glm::dot(direction, normal));
-            direction = reflect_about(-direction, normal);  // unit to rounding: |r| = |d| for a unit normal
-          } else {  // reflect in the sample frame: the scene frame is scaled (V-cavity)
-            const glm::dvec3 sample_direction = glm::normalize(frame.sample_from_scene * direction);
-            const glm::dvec3 sample_normal = glm::normalize(frame.sample_normal_from_scene * normal);
-            if constexpr (Facets::kFresnel) cosines.push_back(-glm::dot(sample_direction, sample_normal));
-            direction = glm::normalize(frame.scene_from_sample * reflect_about(-sample_direction, sample_normal));
-          }
-          previous_triangle = triangle;
-          run_start = {point, triangle, wraps};
-          slip_retries = 0;
-          continue;
-        }
-
-        if (exit == Exit::Top) {
-          fate = Fate::Escaped;
-          break;
-        }
-        if (!periodic) {  // left the finite sample's box
-          fate = bounces > 0 ? Fate::Escaped : Fate::Missed;
-          break;
-        }
-        if (exit == Exit::Bottom) {  // fell through a periodic tile: a leak
-          fate = Fate::FellThrough;
-          break;
-        }
-        // Wrap around: re-enter the tile from the opposite side.
-        point += t_exit * direction;
-        if (exit == Exit::SideX) point.x = direction.x > 0.0 ? lower.x : upper.x;
-        if (exit == Exit::SideY) point.y = direction.y > 0.0 ? lower.y : upper.y;
-        if (exit != Exit::SideX) {  // a corner crossing wraps both axes
-          if (point.x >= upper.x && direction.x > 0.0) point.x -= period.x;
-          if (point.x <= lower.x && direction.x < 0.0) point.x += period.x;
-        }
-        if (exit != Exit::SideY) {
-          if (point.y >= upper.y && direction.y > 0.0) point.y -= period.y;
-          if (point.y <= lower.y && direction.y < 0.0) point.y += period.y;
-        }
-        previous_triangle = UINT32_MAX;
-        if (++wraps > kMaxWrapsPerPath) {
-          fate = Fate::Truncated;
-          break;
-        }
-      }
-
-      if (leaked || fate == Fate::FellThrough) ++tally.leaked_rays;
-      tally.max_bounces_seen = std::max<std::uint64_t>(tally.max_bounces_seen, bounces);
-      if (deferred_fresnel) {
-        ends[i] = {fate, bounces, direction};
-      } else {
-        finish_path(ray, fate, bounces, frame, direction);
-      }
+      if (hit.found) path.leaked = true;  // (no hit: it falls through, below)
     }
 
-    if constexpr (Facets::kFresnel) {
-      if (deferred_fresnel) {
-        const std::size_t count = cosines.size();
-        reflectances.resize(count * wavelengths);
-        facets.reflectances(cosines, reflectances.data());
-        // Wavelength by wavelength, so that the absorbed sum and the path's weight stay in
-        // registers; each wavelength's sum still runs path by path, bounce by bounce.
-        path_weights.resize(chunk_rays * wavelengths);
-        for (std::size_t w = 0; w < wavelengths; ++w) {
-          const double* reflectance = reflectances.data() + w * count;  // no element when no path bounced
-          double absorbed = tally.absorbed[w];
-          for (std::size_t i = 0; i < chunk_rays; ++i) {
-            double weight = 1.0;
-            for (int bounce = 0; bounce < ends[i].bounces; ++bounce, ++reflectance) {
-              absorbed += weight * (1.0 - *reflectance);
-              weight *= *reflectance;
-            }
-            path_weights[i * wavelengths + w] = weight;
-          }
-          tally.absorbed[w] = absorbed;
-        }
-        for (std::size_t i = 0; i < chunk_rays; ++i) {
-          const PathEnd& end = ends[i];
-          std::copy_n(&path_weights[i * wavelengths], wavelengths, weights.begin());
-          const RayFrame& frame = target.frame_per_ray ? starts[i].cavity_frame : target.frame;
-          finish_path(chunk + i, end.fate, end.bounces, frame, end.direction);
-        }
-      }
+    if (hit.found) {
+      if (path.bounces == settings_.max_bounces) return Fate::Truncated;
+      bounce(path, hit);
+      continue;
     }
+    if (segment.exit == Exit::Top) return Fate::Escaped;
+    if (!periodic_) return path.bounces > 0 ? Fate::Escaped : Fate::Missed;  // left the finite sample's box
+    if (segment.exit == Exit::Bottom) return Fate::FellThrough;  // fell through a periodic tile: a leak
+    if (!wrap(path, segment)) return Fate::Truncated;
+  }
+}
+
+// Where the next query goes: to the box exit, from behind the path's point by the back-up that
+// lets it find a facet through the point itself (none from above, more after a wrap).
+template <class Facets>
+typename PathWalker<Facets>::Segment PathWalker<Facets>::next_segment(const Path& path) const {
+  Segment segment;
+  segment.exit = path.start.exit;
+  segment.t_exit = path.next_query_streamed ? path.start.t_exit : box_exit(path.point, path.direction, segment.exit);
+  segment.back_up = path.after_wrap() ? run_.wrap_back_up : (path.bounces > 0 ? run_.back_up : 0.0);
+  return segment;
+}
+
+// Most queries first go without the filter: the first one (from above every facet), one after a
+// wrap (from outside the tile) and one from a bounce point clear of its triangle's border (from
+// the point lifted off the facet, SurfaceScene::lift). If the nearest hit is then a front face
+// beyond the back-up window and not the facet just left, or there is none, the filter would have
+// rejected nothing before it: the answer is the filtered query's. Otherwise (a back face, an
+// overhang, a grazing re-hit) the query is asked again with the filter and the back-up, which
+// also notes a leak.
+template <class Facets>
+typename PathWalker<Facets>::Answer PathWalker<Facets>::query(const Path& path, const Segment& segment) {
+  const bool lifted = path.lifted();
+  if (!(path.from_above() || path.after_wrap() || lifted)) return {query_with_filter(path, segment), true};
+  Answer answer{path.next_query_streamed ? path.streamed_query : query_without_filter(path, segment, lifted), false};
+  ++tally_.embree_queries;
+  const float window = lifted ? 0.0f : static_cast<float>(segment.back_up);
+  if (filter_would_reject(path, answer.query, window)) answer = {query_with_filter(path, segment), true};
+  return answer;
+}
+
+template <class Facets>
+RTCRayHit PathWalker<Facets>::query_without_filter(const Path& path, const Segment& segment, bool lifted) {
+  RTCRayHit query;
+  if (lifted) {
+    // The lifted origin may be up to lift·|n_i|/|d_i| further than the bounce point from the
+    // plane the ray leaves the box by (axis i): the query goes that much further, or a hit just
+    // inside that plane (across a valley on the box floor, say) would be lost.
+    const glm::dvec3& normal = scene_.normal(path.previous_triangle);
+    const Exit exit = segment.exit;
+    const int axis = exit == Exit::SideX ? 0 : (exit == Exit::SideY ? 1 : 2);
+    const double lifted_exit = exit == Exit::None
+                                   ? segment.t_exit
+                                   : segment.t_exit + scene_.lift() * std::abs(normal[axis] / path.direction[axis]);
+    query = make_query(path.point + scene_.lift() * normal, path.direction, 0.0, lifted_exit, exit);
+    const double clear_start = scene_.clear_start(path.clear_radius, path.direction);
+    query.ray.tnear = std::min(query.ray.tfar, static_cast<float>(clear_start));
+  } else {
+    query = make_query(path.point, path.direction, segment.back_up, segment.t_exit, segment.exit);
+  }
+  filter_context_.embree.filter = nullptr;
+  rtcIntersect1(scene_.get(), &filter_context_.embree, &query);
+  return query;
+}
+
+template <class Facets>
+RTCRayHit PathWalker<Facets>::query_with_filter(const Path& path, const Segment& segment) {
+  filter_state_.bounce_point = path.point;
+  filter_state_.back_window = static_cast<float>(segment.back_up);
+  filter_state_.previous_triangle = path.previous_triangle;
+  filter_state_.nearest_back_face_t = std::numeric_limits<float>::infinity();
+  RTCRayHit query = make_query(path.point, path.direction, segment.back_up, segment.t_exit, segment.exit);
+  filter_context_.embree.filter = filter_hits;
+  rtcIntersect1(scene_.get(), &filter_context_.embree, &query);
+  ++tally_.embree_queries;
+  ++tally_.filtered_queries;
+  return query;
+}
+
+// Would the filter have rejected the unfiltered query's hit: a hit inside the back-up window, on
+// the facet just left, or on a back face?
+template <class Facets>
+bool PathWalker<Facets>::filter_would_reject(const Path& path, const RTCRayHit& query, float window) const {
+  if (query.hit.geomID == RTC_INVALID_GEOMETRY_ID) return false;
+  const glm::dvec3 ray_direction(query.ray.dir_x, query.ray.dir_y, query.ray.dir_z);
+  return query.ray.tfar < window || query.hit.primID == path.previous_triangle ||
+         glm::dot(ray_direction, scene_.normal(query.hit.primID)) >= 0.0;
+}
+
+// The facet the query met, or where the segment leaves the box.
+template <class Facets>
+typename PathWalker<Facets>::SurfaceHit PathWalker<Facets>::first_surface(const Answer& answer,
+                                                                          const Segment& segment) const {
+  const RTCRayHit& query = answer.query;
+  const bool found = query.hit.geomID != RTC_INVALID_GEOMETRY_ID;
+  return {found, query.hit.primID, query.hit.u, query.hit.v, found ? query.ray.tfar : segment.back_up + segment.t_exit};
+}
+
+// A bounce point near its triangle's border may be closer to a valley line than the float ray
+// can resolve: the facet across the valley is intersected in double.
+template <class Facets>
+void PathWalker<Facets>::find_valley_neighbour(const Path& path, const Segment& segment, SurfaceHit& hit) const {
+  const SurfaceScene::NeighbourHit neighbour =
+      scene_.nearest_concave_neighbour_hit(path.previous_triangle, path.point, path.direction);
+  // (With no Embree hit, t_end is where the ray leaves the box: 0 from a valley on its floor.)
+  if (neighbour.triangle != UINT32_MAX && (!hit.found || segment.back_up + neighbour.t < hit.t_end)) {
+    hit = {true, neighbour.triangle, neighbour.u, neighbour.v, segment.back_up + neighbour.t};
+  }
+}
+
+// Did the float ray slip into the material? Embree's robust test is watertight across edges, not
+// at vertices: a ray within ~0.1 float rounding of a vertex can miss every triangle around it (so
+// can one crossing a wrap plane right at a rim on the border, whose facet beyond has its edge
+// there). The ray then goes on under the surface: it falls through a periodic tile, or crosses a
+// facet from behind (a back face beyond the facet just left) before its hit.
+template <class Facets>
+bool PathWalker<Facets>::slipped(const Answer& answer, const SurfaceHit& hit, const Segment& segment) const {
+  return hit.found ? crossed_a_facet_from_behind(answer, hit, segment) : periodic_ && segment.exit == Exit::Bottom;
+}
+
+// Deeper inside that facet than rounding: a ray that only touched the surface, skimming a ridge
+// within rounding, crosses it at its border.
+template <class Facets>
+bool PathWalker<Facets>::crossed_a_facet_from_behind(const Answer& answer, const SurfaceHit& hit,
+                                                     const Segment& segment) const {
+  const float crossed = filter_state_.nearest_back_face_t;
+  if (!(answer.filtered && crossed > segment.back_up + run_.back_up && crossed < hit.t_end - run_.back_up)) {
+    return false;
+  }
+  const RTCRay& ray = answer.query.ray;
+  const glm::dvec3 origin(ray.org_x, ray.org_y, ray.org_z);
+  const glm::dvec3 ray_direction(ray.dir_x, ray.dir_y, ray.dir_z);
+  const std::uint32_t facet = filter_state_.nearest_back_face;
+  const double touch = kTouchRoundings * scene_.rounding() / std::abs(glm::dot(ray_direction, scene_.normal(facet)));
+  return scene_.crossing_depth(facet, origin, ray_direction) > touch;
+}
+
+// The slip may lie before a wrap: the whole run again, from its start moved off the ray's line by
+// a lift or more, in front of the facet it leaves (if any). From a bounce point its first query
+// goes with the filter and the facets across valleys in double.
+template <class Facets>
+void PathWalker<Facets>::retry_after_slip(Path& path) {
+  const RunStart& run_start = path.run_start;
+  path.previous_triangle = run_start.triangle;
+  const glm::dvec3 off_facet =
+      path.previous_triangle == UINT32_MAX ? glm::dvec3(0.0) : scene_.normal(path.previous_triangle);
+  path.point = run_start.point + slip_retry_offset(path.direction, off_facet, path.slip_retries) * scene_.lift();
+  if (path.previous_triangle == UINT32_MAX && periodic_) move_into_tile(path.point);  // the ray's start
+  path.wraps = run_start.wraps;
+  path.near_border = path.previous_triangle != UINT32_MAX;
+  path.clear_radius = 0.0;
+  path.next_query_streamed = false;
+  ++path.slip_retries;
+  ++tally_.slip_retries;
+}
+
+// The path goes on from the hit: a new bounce point, direction and run of queries.
+template <class Facets>
+void PathWalker<Facets>::bounce(Path& path, const SurfaceHit& hit) {
+  ++path.bounces;
+  // A hit on a border copy lands on its tile triangle, a period away, at the same barycentric
+  // coordinates: like a wrap, but Embree saw the valley as one watertight edge.
+  const std::uint32_t triangle = scene_.tile_triangle(hit.triangle);
+  path.point = scene_.point_on_triangle(triangle, hit.u, hit.v);
+  if (run_.seam_reach_y > 0.0) {  // met past a y wrap plane: the same point of the surface a period back
+    if (path.point.y < lower_.y) path.point.y += period_.y;
+    if (path.point.y >= upper_.y) path.point.y -= period_.y;
+  }
+  path.near_border = scene_.near_border(triangle, hit.u, hit.v);
+  path.clear_radius = scene_.clear_radius(triangle, hit.u, hit.v);
+  reflect(path, scene_.normal(triangle));
+  path.previous_triangle = triangle;
+  path.run_start = {path.point, triangle, path.wraps};
+  path.slip_retries = 0;
+}
+
+// The new direction off a facet of `normal` (its front side is the side the ray came from): a
+// diffuse draw weighted by the albedo, or the mirror direction, whose cosine joins the chunk's
+// Fresnel list.
+template <class Facets>
+void PathWalker<Facets>::reflect(Path& path, const glm::dvec3& normal) {
+  const RayFrame& frame = path.frame;
+  if (diffuse_) {
+    const double albedo = target_.lambertian_albedo;
+    for (std::size_t w = 0; w < wavelengths_; ++w) {
+      tally_.absorbed[w] += weights_[w] * (1.0 - albedo);
+      weights_[w] *= albedo;
+    }
+    const double v0 = path.random.uniform(), v1 = path.random.uniform();
+    const glm::dvec3 sample_normal = glm::normalize(frame.sample_normal_from_scene * normal);
+    path.direction = glm::normalize(frame.scene_from_sample * cosine_weighted_direction(sample_normal, v0, v1));
+  } else if (frame.orthonormal) {
+    if constexpr (Facets::kFresnel) cosines_.push_back(-glm::dot(path.direction, normal));
+    path.direction = reflect_about(-path.direction, normal);  // unit to rounding: |r| = |d| for a unit normal
+  } else {  // reflect in the sample frame: the scene frame is scaled (V-cavity)
+    const glm::dvec3 sample_direction = glm::normalize(frame.sample_from_scene * path.direction);
+    const glm::dvec3 sample_normal = glm::normalize(frame.sample_normal_from_scene * normal);
+    if constexpr (Facets::kFresnel) cosines_.push_back(-glm::dot(sample_direction, sample_normal));
+    path.direction = glm::normalize(frame.scene_from_sample * reflect_about(-sample_direction, sample_normal));
+  }
+}
+
+// A ray leaving a periodic tile by a side re-enters it from the opposite side (the same ray, a
+// period on). False once the path has wrapped kMaxWrapsPerPath times.
+template <class Facets>
+bool PathWalker<Facets>::wrap(Path& path, const Segment& segment) const {
+  glm::dvec3& point = path.point;
+  const glm::dvec3& direction = path.direction;
+  const Exit exit = segment.exit;
+  point += segment.t_exit * direction;
+  if (exit == Exit::SideX) point.x = direction.x > 0.0 ? lower_.x : upper_.x;
+  if (exit == Exit::SideY) point.y = direction.y > 0.0 ? lower_.y : upper_.y;
+  if (exit != Exit::SideX) {  // a corner crossing wraps both axes
+    if (point.x >= upper_.x && direction.x > 0.0) point.x -= period_.x;
+    if (point.x <= lower_.x && direction.x < 0.0) point.x += period_.x;
+  }
+  if (exit != Exit::SideY) {
+    if (point.y >= upper_.y && direction.y > 0.0) point.y -= period_.y;
+    if (point.y <= lower_.y && direction.y < 0.0) point.y += period_.y;
+  }
+  path.previous_triangle = UINT32_MAX;
+  return ++path.wraps <= kMaxWrapsPerPath;
+}
+
+// The reflectances of the chunk's bounces in one batch (tracer/conductor_reflectance.h), then each
+// path's weights and absorbed energy, and its energy into the tallies.
+template <class Facets>
+void PathWalker<Facets>::apply_deferred_fresnel(std::uint64_t chunk, std::size_t chunk_rays) {
+  const std::size_t count = cosines_.size();
+  reflectances_.resize(count * wavelengths_);
+  facets_.reflectances(cosines_, reflectances_.data());
+  // Wavelength by wavelength, so that the absorbed sum and the path's weight stay in registers;
+  // each wavelength's sum still runs path by path, bounce by bounce.
+  path_weights_.resize(chunk_rays * wavelengths_);
+  for (std::size_t w = 0; w < wavelengths_; ++w) {
+    const double* reflectance = reflectances_.data() + w * count;  // no element when no path bounced
+    double absorbed = tally_.absorbed[w];
+    for (std::size_t i = 0; i < chunk_rays; ++i) {
+      double weight = 1.0;
+      for (int bounce = 0; bounce < ends_[i].bounces; ++bounce, ++reflectance) {
+        absorbed += weight * (1.0 - *reflectance);
+        weight *= *reflectance;
+      }
+      path_weights_[i * wavelengths_ + w] = weight;
+    }
+    tally_.absorbed[w] = absorbed;
+  }
+  for (std::size_t i = 0; i < chunk_rays; ++i) {
+    const PathEnd& end = ends_[i];
+    std::copy_n(&path_weights_[i * wavelengths_], wavelengths_, weights_.begin());
+    finish_path(chunk + i, end.fate, end.bounces, frame_of(starts_[i]), end.direction);
+  }
+}
+
+// A path's energy (weights_), once it has ended: into the tallies, and the escaping rays to the sink.
+template <class Facets>
+void PathWalker<Facets>::finish_path(std::uint64_t ray, Fate fate, int bounces, const RayFrame& frame,
+                                     const glm::dvec3& direction) {
+  switch (fate) {
+    case Fate::Escaped: {
+      for (std::size_t w = 0; w < wavelengths_; ++w) tally_.escaped[w] += weights_[w];
+      if (settings_.tally_bounce_energy) {
+        if (tally_.bounce_energy.size() <= static_cast<std::size_t>(bounces)) {
+          tally_.bounce_energy.resize(bounces + 1, std::vector<double>(wavelengths_, 0.0));
+        }
+        for (std::size_t w = 0; w < wavelengths_; ++w) tally_.bounce_energy[bounces][w] += weights_[w];
+      }
+      if (sink_) {
+        const glm::dvec3 sample_direction = glm::normalize(frame.sample_from_scene * direction);
+        sink_->record({ray, sample_direction, bounces, std::span<const double>(weights_.data(), wavelengths_)});
+      }
+      break;
+    }
+    case Fate::Missed:
+      for (std::size_t w = 0; w < wavelengths_; ++w) tally_.missed[w] += weights_[w];
+      break;
+    case Fate::FellThrough:
+      for (std::size_t w = 0; w < wavelengths_; ++w) tally_.leaked[w] += weights_[w];
+      break;
+    case Fate::Truncated:
+      ++tally_.truncated_rays;
+      for (std::size_t w = 0; w < wavelengths_; ++w) tally_.truncated[w] += weights_[w];
+      break;
+  }
+}
+
+// Where a ray at `point` going `direction` leaves the tracer's box if it hits nothing.
+template <class Facets>
+double PathWalker<Facets>::box_exit(const glm::dvec3& point, const glm::dvec3& direction, Exit& exit) const {
+  double t_exit = std::numeric_limits<double>::infinity();
+  exit = Exit::None;
+  const auto consider = [&](double t, Exit which) {
+    if (t < t_exit) t_exit = t, exit = which;
+  };
+  if (direction.x > 0.0) consider((upper_.x - point.x) / direction.x, Exit::SideX);
+  if (direction.x < 0.0) consider((lower_.x - point.x) / direction.x, Exit::SideX);
+  if (direction.y > 0.0) consider((upper_.y - point.y) / direction.y, Exit::SideY);
+  if (direction.y < 0.0) consider((lower_.y - point.y) / direction.y, Exit::SideY);
+  if (direction.z > 0.0) consider((upper_.z - point.z) / direction.z, Exit::Top);
+  if (direction.z < 0.0) consider((lower_.z - point.z) / direction.z, Exit::Bottom);
+  return std::max(t_exit, 0.0);
+}
+
+// A query from `point`, backed up along the ray, that ends a little past where the ray leaves the
+// box (`t_exit`, by `exit`). On a surface constant along y, when that exit is a y wrap plane, it
+// goes half the scene's overlap further (SurfaceScene::y_overlap): a facet met just beyond the
+// plane, inside a triangle there, is found whatever the rounding of a ray nearly parallel to it.
+template <class Facets>
+RTCRayHit PathWalker<Facets>::make_query(const glm::dvec3& point, const glm::dvec3& direction, double back_up,
+                                         double t_exit, Exit exit) const {
+  if (exit == Exit::SideY && run_.seam_reach_y > 0.0) t_exit += run_.seam_reach_y / std::abs(direction.y);
+  const glm::dvec3 origin = point - back_up * direction;
+  RTCRayHit query;
+  query.ray.org_x = static_cast<float>(origin.x);
+  query.ray.org_y = static_cast<float>(origin.y);
+  query.ray.org_z = static_cast<float>(origin.z);
+  query.ray.dir_x = static_cast<float>(direction.x);
+  query.ray.dir_y = static_cast<float>(direction.y);
+  query.ray.dir_z = static_cast<float>(direction.z);
+  query.ray.tnear = 0.0f;
+  // A little past the exit, so a hit on a facet's border edge at the wrap plane is not lost.
+  // Nothing lies below the box floor, so a query leaving by it goes on without end: a ray that
+  // meets a valley on the floor nearly parallel to its facets has a float t rounded by up to
+  // ~1e-7·scale/|d·n| past the exit (rays grazing along a groove's valley fell through so).
+  query.ray.tfar = exit == Exit::Bottom ? std::numeric_limits<float>::infinity()
+                                        : static_cast<float>(back_up + t_exit + run_.back_up);
+  query.ray.time = 0.0f;
+  query.ray.mask = 0xFFFFFFFFu;
+  query.ray.id = 0;
+  query.ray.flags = 0;
+  query.hit.geomID = RTC_INVALID_GEOMETRY_ID;
+  query.hit.instID[0] = RTC_INVALID_GEOMETRY_ID;
+  return query;
+}
+
+// A point of a periodic tile's ray, moved by whole periods into the tile (the same ray).
+template <class Facets>
+void PathWalker<Facets>::move_into_tile(glm::dvec3& point) const {
+  if (point.x < lower_.x || point.x >= upper_.x) point.x -= period_.x * std::floor((point.x - lower_.x) / period_.x);
+  if (point.y < lower_.y || point.y >= upper_.y) point.y -= period_.y * std::floor((point.y - lower_.y) / period_.y);
+}
+
+template <class Facets>
+void trace_block(const RunContext& run, const Facets& facets, std::uint64_t first_ray, std::uint64_t end_ray,
+                 EnergyTally& tally, EscapeSink* sink) {
+  FlushDenormals flush_denormals;
+  PathWalker<Facets> walker(run, facets, tally, sink);
+  constexpr std::size_t kChunk = PathWalker<Facets>::kChunk;
+  for (std::uint64_t chunk = first_ray; chunk < end_ray; chunk += kChunk) {
+    walker.trace_chunk(chunk, static_cast<std::size_t>(std::min<std::uint64_t>(kChunk, end_ray - chunk)));
   }
 }
 
