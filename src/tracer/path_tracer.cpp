@@ -181,13 +181,20 @@ struct RunContext {
 enum class Exit { None, Top, Bottom, SideX, SideY };
 enum class Fate { Escaped, Missed, FellThrough, Truncated };
 
-// Walks the paths of one block of rays, a chunk of kChunk rays at a time:
-//   start_chunk      draw the chunk's rays and trace their first queries as one coherent stream
-//   follow_path      walk one path from its start to its fate:
-//     walk             query, find the valley neighbour, retry after a slip, bounce or wrap, until
-//                      the path escapes, misses, falls through or is truncated
-//   apply_deferred_fresnel   the reflectances of all the chunk's bounces at once, then each path's
-//   finish_path      a path's energy into the tallies, its escaping ray to the sink
+// Walks the paths of one block of rays, kChunk rays at a time. The steps, in the order a chunk
+// takes them (src/tracer/README.md):
+//   start_chunk               draw the chunk's rays; trace their first queries as one coherent stream
+//   follow_path               one path from its start to its fate, then its end or its energy
+//     walk                    the path's loop, query by query, until it escapes, misses, falls
+//                             through or is truncated:
+//       next_segment          where the query goes: the box exit, the back-up behind the point
+//       query                 Embree, without the filter where it cannot matter, else with it
+//       find_valley_neighbour from near a triangle's border, the facet across the valley in double
+//       retry_after_slip      a ray that slipped past a vertex: its run again, from beside it
+//       bounce                the bounce point and the new direction (reflect)
+//       wrap                  re-enter a periodic tile from its opposite side
+//   apply_deferred_fresnel    the chunk's reflectances in one batch, then each path's weights
+//   finish_path               a path's energy into the tallies, its escaping ray to the sink
 // One walker per block, on one thread: it holds the chunk's state and the tallies it adds to.
 template <class Facets>
 class PathWalker {
@@ -254,6 +261,7 @@ class PathWalker {
     double t_exit = 0.0;
     double back_up = 0.0;
   };
+  // A query and its hit, filled in place (an RTCRayHit is 96 bytes: copies cost in the hot loop).
   struct Answer {
     RTCRayHit query;
     bool filtered = false;  // asked with the intersection filter (which notes back faces crossed)
@@ -271,9 +279,9 @@ class PathWalker {
   void follow_path(std::uint64_t ray, std::size_t i);
   Fate walk(Path& path);
   Segment next_segment(const Path& path) const;
-  Answer query(const Path& path, const Segment& segment);
-  RTCRayHit query_without_filter(const Path& path, const Segment& segment, bool lifted);
-  RTCRayHit query_with_filter(const Path& path, const Segment& segment);
+  void query(const Path& path, const Segment& segment, Answer& answer);
+  void query_without_filter(const Path& path, const Segment& segment, bool lifted, RTCRayHit& query);
+  void query_with_filter(const Path& path, const Segment& segment, Answer& answer);
   bool filter_would_reject(const Path& path, const RTCRayHit& query, float window) const;
   SurfaceHit first_surface(const Answer& answer, const Segment& segment) const;
   void find_valley_neighbour(const Path& path, const Segment& segment, SurfaceHit& hit) const;
@@ -334,7 +342,7 @@ class PathWalker {
 };
 
 template <class Facets>
-PathWalker<Facets>::PathWalker(const RunContext& run, const Facets& facets, EnergyTally& tally, EscapeSink* sink)
+inline PathWalker<Facets>::PathWalker(const RunContext& run, const Facets& facets, EnergyTally& tally, EscapeSink* sink)
     : run_(run),
       facets_(facets),
       scene_(*run.scene),
@@ -359,8 +367,11 @@ PathWalker<Facets>::PathWalker(const RunContext& run, const Facets& facets, Ener
   coherent_context_.flags = RTC_INTERSECT_CONTEXT_FLAG_COHERENT;
 }
 
+// Flattened: the chunk's steps are compiled into one function, the loop they are. Left to GCC's
+// inlining budgets, some (box_exit, finish_path, the random draws) stay calls, and the steps are
+// declared inline for the same reason: ~10 % of the paths per second on a 4-triangle tile.
 template <class Facets>
-void PathWalker<Facets>::trace_chunk(std::uint64_t chunk, std::size_t chunk_rays) {
+[[gnu::flatten]] inline void PathWalker<Facets>::trace_chunk(std::uint64_t chunk, std::size_t chunk_rays) {
   start_chunk(chunk, chunk_rays);
   for (std::size_t i = 0; i < chunk_rays; ++i) follow_path(chunk + i, i);
   if constexpr (Facets::kFresnel) {
@@ -372,7 +383,7 @@ void PathWalker<Facets>::trace_chunk(std::uint64_t chunk, std::size_t chunk_rays
 // default strata) go to Embree as one coherent stream, and the records of the facets they hit are
 // fetched while the paths before them are followed.
 template <class Facets>
-void PathWalker<Facets>::start_chunk(std::uint64_t chunk, std::size_t chunk_rays) {
+inline void PathWalker<Facets>::start_chunk(std::uint64_t chunk, std::size_t chunk_rays) {
   cosines_.clear();
   for (std::size_t i = 0; i < chunk_rays; ++i) start_path(chunk + i, starts_[i], first_queries_[i]);
   rtcIntersect1M(scene_.get(), &coherent_context_, first_queries_.data(), static_cast<unsigned>(chunk_rays),
@@ -386,7 +397,7 @@ void PathWalker<Facets>::start_chunk(std::uint64_t chunk, std::size_t chunk_rays
 // point (V-cavity)], [incident direction], origin u0, u1, [diffuse bounces 2 each]. Each hook
 // draws from the ray's stream only if it wants to.
 template <class Facets>
-void PathWalker<Facets>::start_path(std::uint64_t ray, PathStart& start, RTCRayHit& first_query) {
+inline void PathWalker<Facets>::start_path(std::uint64_t ray, PathStart& start, RTCRayHit& first_query) {
   start.random = RayRandomStream(settings_.seed, ray);
   start.below_horizon = false;
   RayRandomStream& random = start.random;
@@ -429,7 +440,7 @@ void PathWalker<Facets>::start_path(std::uint64_t ray, PathStart& start, RTCRayH
 
 // One path from its start to its fate; its energy is tallied now, or with the chunk's Fresnel.
 template <class Facets>
-void PathWalker<Facets>::follow_path(std::uint64_t ray, std::size_t i) {
+inline void PathWalker<Facets>::follow_path(std::uint64_t ray, std::size_t i) {
   const PathStart& start = starts_[i];
   if (start.below_horizon) {
     if (deferred_fresnel_) {
@@ -462,11 +473,12 @@ void PathWalker<Facets>::follow_path(std::uint64_t ray, std::size_t i) {
 // The path, query by query: each meets a facet (a bounce), or leaves the box (escaped, missed,
 // fallen through, or wrapped around the tile to go on from its opposite side).
 template <class Facets>
-Fate PathWalker<Facets>::walk(Path& path) {
+inline Fate PathWalker<Facets>::walk(Path& path) {
   while (true) {
     if (path.direction.z >= 0.0 && path.point.z >= upper_.z) return Fate::Escaped;  // above every facet, going up
     const Segment segment = next_segment(path);
-    const Answer answer = query(path, segment);
+    Answer answer;
+    query(path, segment, answer);
     path.next_query_streamed = false;
     SurfaceHit hit = first_surface(answer, segment);
     if (path.previous_triangle != UINT32_MAX && path.near_border) find_valley_neighbour(path, segment, hit);
@@ -493,12 +505,11 @@ Fate PathWalker<Facets>::walk(Path& path) {
 // Where the next query goes: to the box exit, from behind the path's point by the back-up that
 // lets it find a facet through the point itself (none from above, more after a wrap).
 template <class Facets>
-typename PathWalker<Facets>::Segment PathWalker<Facets>::next_segment(const Path& path) const {
-  Segment segment;
-  segment.exit = path.start.exit;
-  segment.t_exit = path.next_query_streamed ? path.start.t_exit : box_exit(path.point, path.direction, segment.exit);
-  segment.back_up = path.after_wrap() ? run_.wrap_back_up : (path.bounces > 0 ? run_.back_up : 0.0);
-  return segment;
+inline typename PathWalker<Facets>::Segment PathWalker<Facets>::next_segment(const Path& path) const {
+  Exit exit = path.start.exit;
+  const double t_exit = path.next_query_streamed ? path.start.t_exit : box_exit(path.point, path.direction, exit);
+  const double back_up = path.after_wrap() ? run_.wrap_back_up : (path.bounces > 0 ? run_.back_up : 0.0);
+  return {exit, t_exit, back_up};
 }
 
 // Most queries first go without the filter: the first one (from above every facet), one after a
@@ -509,19 +520,25 @@ typename PathWalker<Facets>::Segment PathWalker<Facets>::next_segment(const Path
 // overhang, a grazing re-hit) the query is asked again with the filter and the back-up, which
 // also notes a leak.
 template <class Facets>
-typename PathWalker<Facets>::Answer PathWalker<Facets>::query(const Path& path, const Segment& segment) {
+inline void PathWalker<Facets>::query(const Path& path, const Segment& segment, Answer& answer) {
   const bool lifted = path.lifted();
-  if (!(path.from_above() || path.after_wrap() || lifted)) return {query_with_filter(path, segment), true};
-  Answer answer{path.next_query_streamed ? path.streamed_query : query_without_filter(path, segment, lifted), false};
+  if (!(path.from_above() || path.after_wrap() || lifted)) {
+    query_with_filter(path, segment, answer);
+    return;
+  }
+  if (path.next_query_streamed) {
+    answer.query = path.streamed_query;
+  } else {
+    query_without_filter(path, segment, lifted, answer.query);
+  }
   ++tally_.embree_queries;
   const float window = lifted ? 0.0f : static_cast<float>(segment.back_up);
-  if (filter_would_reject(path, answer.query, window)) answer = {query_with_filter(path, segment), true};
-  return answer;
+  if (filter_would_reject(path, answer.query, window)) query_with_filter(path, segment, answer);
 }
 
 template <class Facets>
-RTCRayHit PathWalker<Facets>::query_without_filter(const Path& path, const Segment& segment, bool lifted) {
-  RTCRayHit query;
+inline void PathWalker<Facets>::query_without_filter(const Path& path, const Segment& segment, bool lifted,
+                                                     RTCRayHit& query) {
   if (lifted) {
     // The lifted origin may be up to lift·|n_i|/|d_i| further than the bounce point from the
     // plane the ray leaves the box by (axis i): the query goes that much further, or a hit just
@@ -540,27 +557,26 @@ RTCRayHit PathWalker<Facets>::query_without_filter(const Path& path, const Segme
   }
   filter_context_.embree.filter = nullptr;
   rtcIntersect1(scene_.get(), &filter_context_.embree, &query);
-  return query;
 }
 
 template <class Facets>
-RTCRayHit PathWalker<Facets>::query_with_filter(const Path& path, const Segment& segment) {
+inline void PathWalker<Facets>::query_with_filter(const Path& path, const Segment& segment, Answer& answer) {
   filter_state_.bounce_point = path.point;
   filter_state_.back_window = static_cast<float>(segment.back_up);
   filter_state_.previous_triangle = path.previous_triangle;
   filter_state_.nearest_back_face_t = std::numeric_limits<float>::infinity();
-  RTCRayHit query = make_query(path.point, path.direction, segment.back_up, segment.t_exit, segment.exit);
+  answer.query = make_query(path.point, path.direction, segment.back_up, segment.t_exit, segment.exit);
+  answer.filtered = true;
   filter_context_.embree.filter = filter_hits;
-  rtcIntersect1(scene_.get(), &filter_context_.embree, &query);
+  rtcIntersect1(scene_.get(), &filter_context_.embree, &answer.query);
   ++tally_.embree_queries;
   ++tally_.filtered_queries;
-  return query;
 }
 
 // Would the filter have rejected the unfiltered query's hit: a hit inside the back-up window, on
 // the facet just left, or on a back face?
 template <class Facets>
-bool PathWalker<Facets>::filter_would_reject(const Path& path, const RTCRayHit& query, float window) const {
+inline bool PathWalker<Facets>::filter_would_reject(const Path& path, const RTCRayHit& query, float window) const {
   if (query.hit.geomID == RTC_INVALID_GEOMETRY_ID) return false;
   const glm::dvec3 ray_direction(query.ray.dir_x, query.ray.dir_y, query.ray.dir_z);
   return query.ray.tfar < window || query.hit.primID == path.previous_triangle ||
@@ -569,7 +585,7 @@ bool PathWalker<Facets>::filter_would_reject(const Path& path, const RTCRayHit& 
 
 // The facet the query met, or where the segment leaves the box.
 template <class Facets>
-typename PathWalker<Facets>::SurfaceHit PathWalker<Facets>::first_surface(const Answer& answer,
+inline typename PathWalker<Facets>::SurfaceHit PathWalker<Facets>::first_surface(const Answer& answer,
                                                                           const Segment& segment) const {
   const RTCRayHit& query = answer.query;
   const bool found = query.hit.geomID != RTC_INVALID_GEOMETRY_ID;
@@ -579,7 +595,7 @@ typename PathWalker<Facets>::SurfaceHit PathWalker<Facets>::first_surface(const 
 // A bounce point near its triangle's border may be closer to a valley line than the float ray
 // can resolve: the facet across the valley is intersected in double.
 template <class Facets>
-void PathWalker<Facets>::find_valley_neighbour(const Path& path, const Segment& segment, SurfaceHit& hit) const {
+inline void PathWalker<Facets>::find_valley_neighbour(const Path& path, const Segment& segment, SurfaceHit& hit) const {
   const SurfaceScene::NeighbourHit neighbour =
       scene_.nearest_concave_neighbour_hit(path.previous_triangle, path.point, path.direction);
   // (With no Embree hit, t_end is where the ray leaves the box: 0 from a valley on its floor.)
@@ -594,14 +610,14 @@ void PathWalker<Facets>::find_valley_neighbour(const Path& path, const Segment& 
 // there). The ray then goes on under the surface: it falls through a periodic tile, or crosses a
 // facet from behind (a back face beyond the facet just left) before its hit.
 template <class Facets>
-bool PathWalker<Facets>::slipped(const Answer& answer, const SurfaceHit& hit, const Segment& segment) const {
+inline bool PathWalker<Facets>::slipped(const Answer& answer, const SurfaceHit& hit, const Segment& segment) const {
   return hit.found ? crossed_a_facet_from_behind(answer, hit, segment) : periodic_ && segment.exit == Exit::Bottom;
 }
 
 // Deeper inside that facet than rounding: a ray that only touched the surface, skimming a ridge
 // within rounding, crosses it at its border.
 template <class Facets>
-bool PathWalker<Facets>::crossed_a_facet_from_behind(const Answer& answer, const SurfaceHit& hit,
+inline bool PathWalker<Facets>::crossed_a_facet_from_behind(const Answer& answer, const SurfaceHit& hit,
                                                      const Segment& segment) const {
   const float crossed = filter_state_.nearest_back_face_t;
   if (!(answer.filtered && crossed > segment.back_up + run_.back_up && crossed < hit.t_end - run_.back_up)) {
@@ -619,7 +635,7 @@ bool PathWalker<Facets>::crossed_a_facet_from_behind(const Answer& answer, const
 // a lift or more, in front of the facet it leaves (if any). From a bounce point its first query
 // goes with the filter and the facets across valleys in double.
 template <class Facets>
-void PathWalker<Facets>::retry_after_slip(Path& path) {
+inline void PathWalker<Facets>::retry_after_slip(Path& path) {
   const RunStart& run_start = path.run_start;
   path.previous_triangle = run_start.triangle;
   const glm::dvec3 off_facet =
@@ -636,7 +652,7 @@ void PathWalker<Facets>::retry_after_slip(Path& path) {
 
 // The path goes on from the hit: a new bounce point, direction and run of queries.
 template <class Facets>
-void PathWalker<Facets>::bounce(Path& path, const SurfaceHit& hit) {
+inline void PathWalker<Facets>::bounce(Path& path, const SurfaceHit& hit) {
   ++path.bounces;
   // A hit on a border copy lands on its tile triangle, a period away, at the same barycentric
   // coordinates: like a wrap, but Embree saw the valley as one watertight edge.
@@ -658,7 +674,7 @@ void PathWalker<Facets>::bounce(Path& path, const SurfaceHit& hit) {
 // diffuse draw weighted by the albedo, or the mirror direction, whose cosine joins the chunk's
 // Fresnel list.
 template <class Facets>
-void PathWalker<Facets>::reflect(Path& path, const glm::dvec3& normal) {
+inline void PathWalker<Facets>::reflect(Path& path, const glm::dvec3& normal) {
   const RayFrame& frame = path.frame;
   if (diffuse_) {
     const double albedo = target_.lambertian_albedo;
@@ -683,7 +699,7 @@ void PathWalker<Facets>::reflect(Path& path, const glm::dvec3& normal) {
 // A ray leaving a periodic tile by a side re-enters it from the opposite side (the same ray, a
 // period on). False once the path has wrapped kMaxWrapsPerPath times.
 template <class Facets>
-bool PathWalker<Facets>::wrap(Path& path, const Segment& segment) const {
+inline bool PathWalker<Facets>::wrap(Path& path, const Segment& segment) const {
   glm::dvec3& point = path.point;
   const glm::dvec3& direction = path.direction;
   const Exit exit = segment.exit;
@@ -705,7 +721,7 @@ bool PathWalker<Facets>::wrap(Path& path, const Segment& segment) const {
 // The reflectances of the chunk's bounces in one batch (tracer/conductor_reflectance.h), then each
 // path's weights and absorbed energy, and its energy into the tallies.
 template <class Facets>
-void PathWalker<Facets>::apply_deferred_fresnel(std::uint64_t chunk, std::size_t chunk_rays) {
+inline void PathWalker<Facets>::apply_deferred_fresnel(std::uint64_t chunk, std::size_t chunk_rays) {
   const std::size_t count = cosines_.size();
   reflectances_.resize(count * wavelengths_);
   facets_.reflectances(cosines_, reflectances_.data());
@@ -734,7 +750,7 @@ void PathWalker<Facets>::apply_deferred_fresnel(std::uint64_t chunk, std::size_t
 
 // A path's energy (weights_), once it has ended: into the tallies, and the escaping rays to the sink.
 template <class Facets>
-void PathWalker<Facets>::finish_path(std::uint64_t ray, Fate fate, int bounces, const RayFrame& frame,
+inline void PathWalker<Facets>::finish_path(std::uint64_t ray, Fate fate, int bounces, const RayFrame& frame,
                                      const glm::dvec3& direction) {
   switch (fate) {
     case Fate::Escaped: {
@@ -766,7 +782,7 @@ void PathWalker<Facets>::finish_path(std::uint64_t ray, Fate fate, int bounces, 
 
 // Where a ray at `point` going `direction` leaves the tracer's box if it hits nothing.
 template <class Facets>
-double PathWalker<Facets>::box_exit(const glm::dvec3& point, const glm::dvec3& direction, Exit& exit) const {
+inline double PathWalker<Facets>::box_exit(const glm::dvec3& point, const glm::dvec3& direction, Exit& exit) const {
   double t_exit = std::numeric_limits<double>::infinity();
   exit = Exit::None;
   const auto consider = [&](double t, Exit which) {
@@ -786,7 +802,7 @@ double PathWalker<Facets>::box_exit(const glm::dvec3& point, const glm::dvec3& d
 // goes half the scene's overlap further (SurfaceScene::y_overlap): a facet met just beyond the
 // plane, inside a triangle there, is found whatever the rounding of a ray nearly parallel to it.
 template <class Facets>
-RTCRayHit PathWalker<Facets>::make_query(const glm::dvec3& point, const glm::dvec3& direction, double back_up,
+inline RTCRayHit PathWalker<Facets>::make_query(const glm::dvec3& point, const glm::dvec3& direction, double back_up,
                                          double t_exit, Exit exit) const {
   if (exit == Exit::SideY && run_.seam_reach_y > 0.0) t_exit += run_.seam_reach_y / std::abs(direction.y);
   const glm::dvec3 origin = point - back_up * direction;
@@ -815,7 +831,7 @@ RTCRayHit PathWalker<Facets>::make_query(const glm::dvec3& point, const glm::dve
 
 // A point of a periodic tile's ray, moved by whole periods into the tile (the same ray).
 template <class Facets>
-void PathWalker<Facets>::move_into_tile(glm::dvec3& point) const {
+inline void PathWalker<Facets>::move_into_tile(glm::dvec3& point) const {
   if (point.x < lower_.x || point.x >= upper_.x) point.x -= period_.x * std::floor((point.x - lower_.x) / period_.x);
   if (point.y < lower_.y || point.y >= upper_.y) point.y -= period_.y * std::floor((point.y - lower_.y) / period_.y);
 }
