@@ -79,10 +79,13 @@ std::uint64_t fingerprint_of(const TraceResult& result) {
   return fingerprint.value();
 }
 
+// Sets up a case's trace settings, given its scene.
+using Configure = std::function<void(TraceSettings&, const SurfaceScene&)>;
+
 struct PinnedCase {
   std::string name;
   std::string spec;
-  std::function<void(TraceSettings&, const SurfaceScene&)> configure;
+  Configure configure;
   // Pinned from the tracer's own output:
   std::uint64_t fingerprint;
   std::uint64_t embree_queries, filtered_queries, slip_retries, max_bounces_seen;
@@ -112,14 +115,18 @@ std::string write_gaussian_tile() {
   return file.string();
 }
 
+// Rays at (θ, φ) on facets of gold.
+Configure gold_at(double theta_deg, double phi_deg, std::uint64_t rays) {
+  return [=](TraceSettings& s, const SurfaceScene&) {
+    s = settings_at(theta_deg, phi_deg, rays);
+    s.eta = {kGold};
+  };
+}
+
 std::vector<PinnedCase> pinned_cases() {
-  const auto gold = [](TraceSettings& s, const SurfaceScene&) { s.eta = {kGold}; };
   return {
       {"steep grooves, normal incidence, gold", "vgroove:angle=85",
-       [](TraceSettings& s, const SurfaceScene&) {
-         s = settings_at(0.0, 0.0, 20000);
-         s.eta = {kGold};
-       },
+       gold_at(0.0, 0.0, 20000),
        0x59967dfd5436773cull, 380000, 98, 0, 18},
       {"steep grooves, oblique, perfect mirrors, 2 threads", "vgroove:angle=85,axis=30",
        [](TraceSettings& s, const SurfaceScene&) {
@@ -136,10 +143,7 @@ std::vector<PinnedCase> pinned_cases() {
        },
        0x669f0eaf4fc0511full, 60010, 6, 0, 5},
       {"V-cavities, Beckmann 0.5, gold", "vcavity:distribution=beckmann,alpha=0.5",
-       [gold](TraceSettings& s, const SurfaceScene& scene) {
-         s = settings_at(30.0, 0.0, 20000);
-         gold(s, scene);
-       },
+       gold_at(30.0, 0.0, 20000),
        0xf4994d61925ab837ull, 44813, 1, 0, 3},
       {"V-cavities, GGX 1.2, three wavelengths, sink", "vcavity:distribution=ggx,alpha=1.2",
        [](TraceSettings& s, const SurfaceScene&) {
@@ -174,10 +178,7 @@ std::vector<PinnedCase> pinned_cases() {
        },
        0x78992922dd96febfull, 50344, 0, 0, 3},
       {"Gaussian heightfield, gold", "gaussian:slope=0.6,size=32",
-       [](TraceSettings& s, const SurfaceScene&) {
-         s = settings_at(50.0, 130.0, 20000);
-         s.eta = {kGold};
-       },
+       gold_at(50.0, 130.0, 20000),
        0x0377a9d13f87976dull, 63815, 1, 0, 6},
       {"Gaussian heightfield, rays aimed at its vertices", "gaussian:slope=0.5,size=64",
        [](TraceSettings& s, const SurfaceScene& scene) {
@@ -202,16 +203,10 @@ std::vector<PinnedCase> pinned_cases() {
        },
        0x519eb477adf4f4d0ull, 1876631, 2102, 0, 2},
       {"imported periodic mesh, gold", "mesh:" + write_gaussian_tile() + ",periodic=1",
-       [](TraceSettings& s, const SurfaceScene&) {
-         s = settings_at(35.0, 20.0, 20000);
-         s.eta = {kGold};
-       },
+       gold_at(35.0, 20.0, 20000),
        0x70584aed4c1fc2ccull, 56334, 0, 0, 7},
       {"finite tall mesh, oblique, gold", "mesh:" + write_tall_pyramid(),
-       [](TraceSettings& s, const SurfaceScene&) {
-         s = settings_at(70.0, 20.0, 20000);
-         s.eta = {kGold};
-       },
+       gold_at(70.0, 20.0, 20000),
        0xe8f671a107e5f51aull, 40000, 0, 0, 1},
       {"Lambertian facets, two wavelengths", "lambertian:albedo=0.5",
        [](TraceSettings& s, const SurfaceScene&) {
