@@ -368,8 +368,8 @@ inline PathWalker<Facets>::PathWalker(const RunContext& run, const Facets& facet
 }
 
 // Flattened: the chunk's steps are compiled into one function, the loop they are. Left to GCC's
-// inlining budgets, some (box_exit, finish_path, the random draws) stay calls, and the steps are
-// declared inline for the same reason: ~10 % of the paths per second on a 4-triangle tile.
+// inlining budgets, some (box_exit, finish_path, the random draws) stay calls in the hot loop;
+// the steps are declared inline for the same reason.
 template <class Facets>
 [[gnu::flatten]] inline void PathWalker<Facets>::trace_chunk(std::uint64_t chunk, std::size_t chunk_rays) {
   start_chunk(chunk, chunk_rays);
