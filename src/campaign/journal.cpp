@@ -75,35 +75,22 @@ double now_unix_s() {
 }  // namespace
 
 nlohmann::json to_json(const PointResult& r) {
-  auto number = [](double x) { return std::isfinite(x) ? nlohmann::json(x) : nlohmann::json(nullptr); };
-  return {{"type", "point"},
-          {"index", r.index},
-          {"status", r.status},
-          {"brdf", number(r.brdf)},
-          {"brdf_stderr", number(r.brdf_stderr)},
-          {"cosine_corrected_brdf", number(r.cosine_corrected_brdf)},
-          {"single_bounce_brdf", number(r.single_bounce_brdf)},
-          {"multiple_bounce_brdf", number(r.multiple_bounce_brdf)},
-          {"single_bounce_brdf_stderr", number(r.single_bounce_brdf_stderr)},
-          {"multiple_bounce_brdf_stderr", number(r.multiple_bounce_brdf_stderr)},
-          {"solid_angle_sr", number(r.solid_angle_sr)},
-          {"rays", r.rays},
-          {"time", r.time_unix_s},
-          {"extra", r.extra}};
+  nlohmann::json record = {
+      {"type", "point"}, {"index", r.index}, {"status", r.status}, {"rays", r.rays}, {"time", r.time_unix_s},
+      {"extra", r.extra}};
+  for (const MeasuredField& field : kMeasuredFields) {
+    const double value = r.measured.*field.member;
+    record[field.name] = std::isfinite(value) ? nlohmann::json(value) : nlohmann::json(nullptr);
+  }
+  return record;
 }
 
 PointResult point_result_from_json(const nlohmann::json& record) {
   PointResult r;
   r.index = record.at("index").get<std::size_t>();
   r.status = record.at("status").get<std::string>();
-  r.brdf = number_or_nan(record, "brdf");
-  r.brdf_stderr = number_or_nan(record, "brdf_stderr");
-  r.cosine_corrected_brdf = number_or_nan(record, "cosine_corrected_brdf");
-  r.single_bounce_brdf = number_or_nan(record, "single_bounce_brdf");
-  r.multiple_bounce_brdf = number_or_nan(record, "multiple_bounce_brdf");
-  r.single_bounce_brdf_stderr = number_or_nan(record, "single_bounce_brdf_stderr");  // NaN in older journals
-  r.multiple_bounce_brdf_stderr = number_or_nan(record, "multiple_bounce_brdf_stderr");
-  r.solid_angle_sr = number_or_nan(record, "solid_angle_sr");
+  for (const MeasuredField& field : kMeasuredFields)
+    r.measured.*field.member = number_or_nan(record, field.name);  // a key missing from the record: NaN
   r.rays = record.at("rays").get<std::uint64_t>();
   r.time_unix_s = record.at("time").get<double>();
   r.extra = record.value("extra", nlohmann::json(nullptr));

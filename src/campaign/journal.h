@@ -9,8 +9,11 @@
 //
 // Line 1 is the header (campaign file, its SHA-256, run uid and start time); then one "point"
 // record per finished point, and "reference" records for reference measurements.
+#include "devices/measurement_backend.h"
+
 #include <nlohmann/json.hpp>
 
+#include <array>
 #include <cstdint>
 #include <filesystem>
 #include <limits>
@@ -23,20 +26,40 @@ namespace gonio::campaign {
 
 // What the runner read back for one point.
 struct PointResult {
+  static constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+
   std::size_t index = 0;     // PlannedPoint::index
   std::string status = "ok"; // "ok" or "failed:<reason>" (skips come from the plan)
-  double brdf = std::numeric_limits<double>::quiet_NaN();                   // 1/sr
-  double brdf_stderr = std::numeric_limits<double>::quiet_NaN();            // 1/sr
-  double cosine_corrected_brdf = std::numeric_limits<double>::quiet_NaN();  // brdf·cos θr, 1/sr
-  double single_bounce_brdf = std::numeric_limits<double>::quiet_NaN();     // 1/sr
-  double multiple_bounce_brdf = std::numeric_limits<double>::quiet_NaN();   // 1/sr
-  double single_bounce_brdf_stderr = std::numeric_limits<double>::quiet_NaN();    // 1/sr
-  double multiple_bounce_brdf_stderr = std::numeric_limits<double>::quiet_NaN();  // 1/sr
-  double solid_angle_sr = std::numeric_limits<double>::quiet_NaN();         // detector Ω
+  devices::MeasurementResult measured{kNaN, kNaN, kNaN};  // the instrument's result registers; NaN: not read
   std::uint64_t rays = 0;
   double time_unix_s = 0.0;        // when the result was read
   nlohmann::json extra = nullptr;  // anything else worth keeping (e.g. a hemispherical tally)
 };
+
+// One measured quantity as the journal, results.csv and the run record name it.
+struct MeasuredField {
+  const char* name;
+  double devices::MeasurementResult::*member;
+  const char* source;  // the run record's data key: where the value comes from
+  const char* units;   // and its units
+};
+
+// The quantities a point keeps, in results.csv's column order: a new quantity is one row here.
+// detector_signal is not kept: it is cosine_corrected_brdf · solid_angle_sr.
+inline constexpr std::array<MeasuredField, 8> kMeasuredFields{{
+    {"brdf", &devices::MeasurementResult::brdf, "instrument:brdf", "1/sr"},
+    {"brdf_stderr", &devices::MeasurementResult::brdf_stderr, "instrument:brdf_stderr", "1/sr"},
+    {"cosine_corrected_brdf", &devices::MeasurementResult::cosine_corrected_brdf, "instrument:detector_signal",
+     "1/sr"},
+    {"single_bounce_brdf", &devices::MeasurementResult::single_bounce_brdf, "measurement:single_bounce", "1/sr"},
+    {"multiple_bounce_brdf", &devices::MeasurementResult::multiple_bounce_brdf, "measurement:multiple_bounce",
+     "1/sr"},
+    {"single_bounce_brdf_stderr", &devices::MeasurementResult::single_bounce_brdf_stderr,
+     "measurement:single_bounce", "1/sr"},
+    {"multiple_bounce_brdf_stderr", &devices::MeasurementResult::multiple_bounce_brdf_stderr,
+     "measurement:multiple_bounce", "1/sr"},
+    {"solid_angle_sr", &devices::MeasurementResult::solid_angle_sr, "instrument:detector_aperture_deg", "sr"},
+}};
 
 nlohmann::json to_json(const PointResult& result);  // NaN ↔ null
 PointResult point_result_from_json(const nlohmann::json& record);

@@ -113,10 +113,12 @@ std::optional<merl::MerlTable> merl_table_from_results(const Campaign& campaign,
 }
 
 const std::vector<std::string>& results_csv_columns() {
-  static const std::vector<std::string> columns{
-      "theta_i",     "phi_i",       "theta_r",        "phi_r",   "sample_rotation", "wavelength_nm",
-      "brdf",        "brdf_stderr", "cosine_corrected_brdf", "single_bounce_brdf", "multiple_bounce_brdf",
-      "single_bounce_brdf_stderr", "multiple_bounce_brdf_stderr", "solid_angle_sr", "rays", "status"};
+  static const std::vector<std::string> columns = [] {
+    std::vector<std::string> names{"theta_i", "phi_i", "theta_r", "phi_r", "sample_rotation", "wavelength_nm"};
+    for (const MeasuredField& field : kMeasuredFields) names.push_back(field.name);
+    names.insert(names.end(), {"rays", "status"});
+    return names;
+  }();
   return columns;
 }
 
@@ -130,15 +132,12 @@ std::string results_csv(const Plan& plan, const std::map<std::size_t, PointResul
     if (!point.skip_reason && !result) continue;  // not measured yet
     const Geometry& g = point.geometry;
     const bool ok = !point.skip_reason && result->status == "ok";
-    auto measured = [&](double PointResult::*field) { return ok ? number_text(result->*field) : std::string(); };
-    csv += fmt::format("{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}\n", number_text(g.theta_i_deg),
-                       number_text(g.phi_i_deg), number_text(g.theta_r_deg), number_text(g.phi_r_deg),
-                       number_text(g.sample_rotation_deg), number_text(g.wavelength_nm), measured(&PointResult::brdf),
-                       measured(&PointResult::brdf_stderr), measured(&PointResult::cosine_corrected_brdf),
-                       measured(&PointResult::single_bounce_brdf), measured(&PointResult::multiple_bounce_brdf),
-                       measured(&PointResult::single_bounce_brdf_stderr),
-                       measured(&PointResult::multiple_bounce_brdf_stderr), measured(&PointResult::solid_angle_sr),
-                       result && !point.skip_reason ? result->rays : 0, csv_field(status_of(point, result)));
+    csv += fmt::format("{},{},{},{},{},{}", number_text(g.theta_i_deg), number_text(g.phi_i_deg),
+                       number_text(g.theta_r_deg), number_text(g.phi_r_deg), number_text(g.sample_rotation_deg),
+                       number_text(g.wavelength_nm));
+    for (const MeasuredField& field : kMeasuredFields)
+      csv += "," + (ok ? number_text(result->measured.*field.member) : std::string());
+    csv += fmt::format(",{},{}\n", result && !point.skip_reason ? result->rays : 0, csv_field(status_of(point, result)));
   }
   return csv;
 }
@@ -180,31 +179,20 @@ std::string run_record(const Campaign& campaign, const Plan& plan, const Journal
     return k;
   };
   const std::string descriptor_uid = uid + "-primary";
+  json data_keys = {{"point_index", key("integer", "campaign:plan", "")},
+                    {"theta_i", key("number", "instrument:light_theta", "deg")},
+                    {"phi_i", key("number", "instrument:light_phi", "deg")},
+                    {"theta_r", key("number", "instrument:detector_theta", "deg")},
+                    {"phi_r", key("number", "instrument:detector_phi", "deg")},
+                    {"sample_rotation", key("number", "instrument:sample_rotation", "deg")},
+                    {"wavelength_nm", key("number", "instrument:wavelength_nm", "nm")},
+                    {"hemispherical", key("boolean", "campaign:plan", "")},
+                    {"seed", key("integer", "campaign:plan", "")},
+                    {"rays", key("integer", "instrument:rays_per_exposure", "")},
+                    {"status", key("string", "campaign:runner", "")}};
+  for (const MeasuredField& field : kMeasuredFields) data_keys[field.name] = key("number", field.source, field.units);
   const json descriptor = {
-      {"uid", descriptor_uid},
-      {"run_start", uid},
-      {"time", start_time},
-      {"name", "primary"},
-      {"data_keys",
-       {{"point_index", key("integer", "campaign:plan", "")},
-        {"theta_i", key("number", "instrument:light_theta", "deg")},
-        {"phi_i", key("number", "instrument:light_phi", "deg")},
-        {"theta_r", key("number", "instrument:detector_theta", "deg")},
-        {"phi_r", key("number", "instrument:detector_phi", "deg")},
-        {"sample_rotation", key("number", "instrument:sample_rotation", "deg")},
-        {"wavelength_nm", key("number", "instrument:wavelength_nm", "nm")},
-        {"hemispherical", key("boolean", "campaign:plan", "")},
-        {"seed", key("integer", "campaign:plan", "")},
-        {"brdf", key("number", "instrument:brdf", "1/sr")},
-        {"brdf_stderr", key("number", "instrument:brdf_stderr", "1/sr")},
-        {"cosine_corrected_brdf", key("number", "instrument:detector_signal", "1/sr")},
-        {"single_bounce_brdf", key("number", "measurement:single_bounce", "1/sr")},
-        {"multiple_bounce_brdf", key("number", "measurement:multiple_bounce", "1/sr")},
-        {"single_bounce_brdf_stderr", key("number", "measurement:single_bounce", "1/sr")},
-        {"multiple_bounce_brdf_stderr", key("number", "measurement:multiple_bounce", "1/sr")},
-        {"solid_angle_sr", key("number", "instrument:detector_aperture_deg", "sr")},
-        {"rays", key("integer", "instrument:rays_per_exposure", "")},
-        {"status", key("string", "campaign:runner", "")}}}};
+      {"uid", descriptor_uid}, {"run_start", uid}, {"time", start_time}, {"name", "primary"}, {"data_keys", data_keys}};
 
   std::string text = json::array({"start", start}).dump() + "\n" + json::array({"descriptor", descriptor}).dump() + "\n";
   std::size_t seq_num = 0;
@@ -216,7 +204,6 @@ std::string run_record(const Campaign& campaign, const Plan& plan, const Journal
     const bool measured = !point.skip_reason;
     const Geometry& g = point.geometry;
     const double time = measured ? result->time_unix_s : start_time;
-    auto value = [&](double PointResult::*field) { return measured ? number(result->*field) : json(nullptr); };
     json data = {{"point_index", point.index},
                  {"theta_i", g.theta_i_deg},
                  {"phi_i", g.phi_i_deg},
@@ -226,16 +213,10 @@ std::string run_record(const Campaign& campaign, const Plan& plan, const Journal
                  {"wavelength_nm", g.wavelength_nm},
                  {"hemispherical", point.hemispherical},
                  {"seed", point.seed},
-                 {"brdf", value(&PointResult::brdf)},
-                 {"brdf_stderr", value(&PointResult::brdf_stderr)},
-                 {"cosine_corrected_brdf", value(&PointResult::cosine_corrected_brdf)},
-                 {"single_bounce_brdf", value(&PointResult::single_bounce_brdf)},
-                 {"multiple_bounce_brdf", value(&PointResult::multiple_bounce_brdf)},
-                 {"single_bounce_brdf_stderr", value(&PointResult::single_bounce_brdf_stderr)},
-                 {"multiple_bounce_brdf_stderr", value(&PointResult::multiple_bounce_brdf_stderr)},
-                 {"solid_angle_sr", value(&PointResult::solid_angle_sr)},
                  {"rays", measured ? result->rays : 0},
                  {"status", status_of(point, result)}};
+    for (const MeasuredField& field : kMeasuredFields)
+      data[field.name] = measured ? number(result->measured.*field.member) : json(nullptr);
     json timestamps = json::object();
     for (auto& [name, v] : data.items()) timestamps[name] = time;
     ++seq_num;
@@ -265,13 +246,13 @@ PlotReport write_plots(const std::filesystem::path& directory, const Plan& plan,
   auto brdf_of = [&](const PlannedPoint& point) -> const PointResult* {
     if (point.skip_reason) return nullptr;
     const auto it = results.find(point.index);
-    if (it == results.end() || it->second.status != "ok" || !(it->second.brdf > 0.0)) return nullptr;
+    if (it == results.end() || it->second.status != "ok" || !(it->second.measured.brdf > 0.0)) return nullptr;
     return &it->second;  // plottable on a log axis
   };
   // A hemisphere cell's value: NaN where not measured, the reading (0: nothing detected) where measured.
   auto hemisphere_value = [&](const PlannedPoint& point) {
     const auto it = point.skip_reason ? results.end() : results.find(point.index);
-    return it == results.end() || it->second.status != "ok" ? std::nan("") : it->second.brdf;
+    return it == results.end() || it->second.status != "ok" ? std::nan("") : it->second.measured.brdf;
   };
   auto plot_hemisphere = [&](const std::string& stem, const LightPosition& light, const HemisphereMap& map) {
     jobs.push_back(hemisphere_plot(directory, stem, "Hemisphere BRDF — " + light_label(light), map,
@@ -287,8 +268,8 @@ PlotReport write_plots(const std::filesystem::path& directory, const Plan& plan,
       const PlannedPoint& point = plan.points[index];
       const PointResult* result = scan_is(campaign, point, "in-plane") ? brdf_of(point) : nullptr;
       if (!result) continue;
-      block += fmt::format("{} {} {}\n", signed_theta_r_deg(point.geometry), result->brdf,
-                           std::isfinite(result->brdf_stderr) ? result->brdf_stderr : 0.0);
+      block += fmt::format("{} {} {}\n", signed_theta_r_deg(point.geometry), result->measured.brdf,
+                           std::isfinite(result->measured.brdf_stderr) ? result->measured.brdf_stderr : 0.0);
     }
     if (block.empty()) continue;
     data += fmt::format("# {}\n# signed_theta_r_deg brdf_per_sr brdf_stderr_per_sr\n{}\n\n", light_label(light), block);

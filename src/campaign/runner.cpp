@@ -28,18 +28,6 @@ std::string where(const Campaign& campaign, int line) {
   return line > 0 ? fmt::format("{}:{}", campaign.file.string(), line) : campaign.file.string();
 }
 
-// The instrument's result registers, as the point's record keeps them.
-void take_measurement(PointResult& result, const devices::MeasurementResult& measured) {
-  result.brdf = measured.brdf;
-  result.brdf_stderr = measured.brdf_stderr;
-  result.cosine_corrected_brdf = measured.cosine_corrected_brdf;
-  result.single_bounce_brdf = measured.single_bounce_brdf;
-  result.multiple_bounce_brdf = measured.multiple_bounce_brdf;
-  result.single_bounce_brdf_stderr = measured.single_bounce_brdf_stderr;
-  result.multiple_bounce_brdf_stderr = measured.multiple_bounce_brdf_stderr;
-  result.solid_angle_sr = measured.solid_angle_sr;
-}
-
 double now_unix_s() {
   return std::chrono::duration<double>(std::chrono::system_clock::now().time_since_epoch()).count();
 }
@@ -141,7 +129,7 @@ void measure_hemispherical_point(devices::InstrumentClient& client, const RunOpt
     grid = client.measure_hemisphere(scan.theta_o_bins, scan.phi_o_bins, kMeasureTimeout);
   });
   const devices::MeasurementResult& summary = grid.status.result;
-  take_measurement(result, summary);  // brdf = ρ/π
+  result.measured = summary;  // brdf = ρ/π
   result.extra = {{"hemisphere",
                    {{"theta_bins", grid.theta_bins},
                     {"phi_bins", grid.phi_bins},
@@ -322,7 +310,7 @@ RunSummary run_campaign(const Campaign& campaign, const RunOptions& options) {
                                        campaign.instrument.detector_aperture_deg, seed});
             status = client.measure(kMeasureTimeout);
           });
-          take_measurement(result, status.result);
+          result.measured = status.result;
         }
       } catch (const devices::MeasurementFailed& e) {
         result.status = std::string("failed:") + e.what();

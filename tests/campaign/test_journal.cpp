@@ -43,12 +43,12 @@ class JournalTest : public ::testing::Test {
   static PointResult result(std::size_t index) {
     PointResult r;
     r.index = index;
-    r.brdf = 0.1 * double(index + 1);
-    r.brdf_stderr = 1e-3;
-    r.cosine_corrected_brdf = 0.05;
-    r.single_bounce_brdf = 0.08;
-    r.multiple_bounce_brdf = 0.02;
-    r.solid_angle_sr = 3.8e-3;
+    r.measured.brdf = 0.1 * double(index + 1);
+    r.measured.brdf_stderr = 1e-3;
+    r.measured.cosine_corrected_brdf = 0.05;
+    r.measured.single_bounce_brdf = 0.08;
+    r.measured.multiple_bounce_brdf = 0.02;
+    r.measured.solid_angle_sr = 3.8e-3;
     r.rays = 1000 + index;
     r.time_unix_s = 1700000001.25 + double(index);
     return r;
@@ -60,6 +60,34 @@ class JournalTest : public ::testing::Test {
   std::filesystem::path directory_, file_;
 };
 
+// Every measured quantity a point keeps (kMeasuredFields) goes into the journal and comes back exactly.
+TEST_F(JournalTest, EveryMeasuredFieldRoundTrips) {
+  PointResult written = result(3);
+  for (std::size_t k = 0; k < kMeasuredFields.size(); ++k)
+    written.measured.*kMeasuredFields[k].member = 0.1 * double(k) + 1.0 / 3.0;  // distinct, not short decimals
+  {
+    Journal journal = Journal::create(file_, header());
+    journal.append(written);
+  }
+  const PointResult& read_back = load_journal(file_).results.at(3);
+  for (const MeasuredField& field : kMeasuredFields) {
+    SCOPED_TRACE(field.name);
+    EXPECT_EQ(read_back.measured.*field.member, written.measured.*field.member);
+  }
+}
+
+// The record's bytes: the journal format does not drift (keys sorted, NaN as null, shortest doubles).
+TEST_F(JournalTest, APointRecordHasItsFixedForm) {
+  PointResult r = result(1);
+  r.measured.multiple_bounce_brdf_stderr = std::nan("");
+  r.measured.single_bounce_brdf_stderr = 0.004;
+  EXPECT_EQ(to_json(r).dump(),
+            R"({"brdf":0.2,"brdf_stderr":0.001,"cosine_corrected_brdf":0.05,"extra":null,"index":1,)"
+            R"("multiple_bounce_brdf":0.02,"multiple_bounce_brdf_stderr":null,"rays":1001,)"
+            R"("single_bounce_brdf":0.08,"single_bounce_brdf_stderr":0.004,"solid_angle_sr":0.0038,"status":"ok",)"
+            R"("time":1700000002.25,"type":"point"})");
+}
+
 TEST_F(JournalTest, AppendAndLoad) {
   const JournalHeader h = header();
   {
@@ -67,7 +95,7 @@ TEST_F(JournalTest, AppendAndLoad) {
     journal.append(result(0));
     PointResult failed = result(2);
     failed.status = "failed:alarm 2 (blocked geometry)";
-    failed.brdf = std::nan("");
+    failed.measured.brdf = std::nan("");
     failed.extra = {{"note", "kept"}};
     journal.append(failed);
     journal.append_reference({{"kind", "direct beam"}, {"signal", 1.0}});
@@ -79,12 +107,12 @@ TEST_F(JournalTest, AppendAndLoad) {
   EXPECT_FALSE(contents.torn_tail);
   ASSERT_EQ(contents.results.size(), 2u);
   const PointResult& first = contents.results.at(0);
-  EXPECT_EQ(first.brdf, 0.1);  // doubles survive exactly
+  EXPECT_EQ(first.measured.brdf, 0.1);  // doubles survive exactly
   EXPECT_EQ(first.rays, 1000u);
   EXPECT_EQ(first.time_unix_s, 1700000001.25);
   EXPECT_EQ(first.status, "ok");
   const PointResult& second = contents.results.at(2);
-  EXPECT_TRUE(std::isnan(second.brdf));
+  EXPECT_TRUE(std::isnan(second.measured.brdf));
   EXPECT_EQ(second.status, "failed:alarm 2 (blocked geometry)");
   EXPECT_EQ(second.extra["note"], "kept");
   ASSERT_EQ(contents.references.size(), 1u);

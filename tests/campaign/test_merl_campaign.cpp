@@ -164,10 +164,10 @@ TEST(MerlCampaign, DenseTableAgreesWithDirectReadings) {
   for (const auto& [index, result] : journal.results) {
     ASSERT_EQ(result.status, "ok");
     const double reflectance = result.extra["hemisphere"]["reflectance"].get<double>();
-    EXPECT_NEAR(result.brdf, reflectance / kPi, 1e-6 * reflectance);
+    EXPECT_NEAR(result.measured.brdf, reflectance / kPi, 1e-6 * reflectance);
     EXPECT_GT(reflectance, 0.3);
     EXPECT_LT(reflectance, 1.0);
-    EXPECT_NEAR(result.solid_angle_sr, 2 * kPi, 1e-5);
+    EXPECT_NEAR(result.measured.solid_angle_sr, 2 * kPi, 1e-5);
     EXPECT_EQ(result.extra["hemisphere"]["brdf"].size(), 648u);
   }
   // The beam profile reaches the run record, and a hemisphere map per light position is plotted.
