@@ -2,7 +2,6 @@
 
 #include "campaign/journal.h"
 #include "campaign/outputs.h"
-#include "devices/detector/tracer_backend.h"
 #include "devices/modbus_client.h"
 #include "devices/modbus_server.h"
 #include "geometry/microsurface.h"
@@ -52,8 +51,8 @@ devices::InstrumentConfig embedded_config(const Campaign& campaign, const std::s
 // An instrument served in-process over real Modbus TCP on loopback.
 class EmbeddedInstrument {
  public:
-  explicit EmbeddedInstrument(const devices::InstrumentConfig& config)
-      : server_(config, devices::tracer_backend_factory(), devices::ServerOptions::from_config(config)) {
+  EmbeddedInstrument(const devices::InstrumentConfig& config, const devices::MeasurementBackendFactory& backend)
+      : server_(config, backend, devices::ServerOptions::from_config(config)) {
     server_.start();
   }
   ~EmbeddedInstrument() { server_.stop(); }
@@ -146,7 +145,8 @@ nlohmann::json measure_reference(const Campaign& campaign, const Plan& plan, con
   const double theta_r = theta_i >= campaign.instrument.guard_angle_deg + 1.0 ? 0.0
                                                                              : theta_i + campaign.instrument.guard_angle_deg + 1.0;
   const double wavelength = campaign.sample.wavelengths_nm.empty() ? 550.0 : campaign.sample.wavelengths_nm.front();
-  EmbeddedInstrument reference(embedded_config(campaign, fmt::format("lambertian:albedo={}", kAlbedo), "none"));
+  EmbeddedInstrument reference(embedded_config(campaign, fmt::format("lambertian:albedo={}", kAlbedo), "none"),
+                               options.embedded_backend);
   devices::InstrumentClient client(reference.endpoint());
   devices::InstrumentStatus status;
   with_reconnect(client, options, [&] {
@@ -225,6 +225,8 @@ std::string RunProgress::text() const {
 }
 
 RunSummary run_campaign(const Campaign& campaign, const RunOptions& options) {
+  if (!options.embedded_backend)
+    throw std::logic_error("run_campaign: RunOptions::embedded_backend is empty (the embedded instruments' detector)");
   const Plan plan = plan_campaign(campaign);
   validate_campaign_against_instrument(campaign, plan);
 
@@ -272,7 +274,7 @@ RunSummary run_campaign(const Campaign& campaign, const RunOptions& options) {
     std::string endpoint = options.connect;
     if (endpoint.empty()) {
       embedded = std::make_unique<EmbeddedInstrument>(
-          embedded_config(campaign, campaign.sample.spec, campaign.sample.material));
+          embedded_config(campaign, campaign.sample.spec, campaign.sample.material), options.embedded_backend);
       endpoint = embedded->endpoint();
     }
     devices::InstrumentClient client(endpoint);

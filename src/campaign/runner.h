@@ -9,7 +9,9 @@
 //
 // The instrument is either embedded (started in-process on a free loopback port and driven over
 // real Modbus TCP, the same code path as a remote one) or remote (`connect` = HOST:PORT of
-// `gonio serve`). The points of one light position share one seed, so the instrument serves
+// `gonio serve`). The runner speaks to either only over Modbus: the embedded instrument's detector
+// is the MeasurementBackend that RunOptions::embedded_backend makes (`gonio campaign` passes the
+// tracer's), so this library knows nothing of the tracer. The points of one light position share one seed, so the instrument serves
 // every detector position of a light position from one trace.
 //
 // Reference step, as real instruments do it: a calibrated Lambertian reference standard
@@ -18,6 +20,7 @@
 // value ρ/π · (1 + cos β)/2 (the finite aperture's exact average) and their z-score.
 #include "campaign/campaign.h"
 #include "campaign/plan.h"
+#include "devices/measurement_backend.h"
 
 #include <atomic>
 #include <filesystem>
@@ -36,6 +39,9 @@ struct RunProgress {
 };
 
 struct RunOptions {
+  // The detector of the embedded instruments: the reference standard's, and the sample's unless
+  // `connect` is set. Required (run_campaign throws std::logic_error without it).
+  devices::MeasurementBackendFactory embedded_backend;
   std::optional<std::filesystem::path> output_directory;  // --out: overrides the file's
   std::string connect;                                    // --connect HOST:PORT; empty: embedded instrument
   bool resume = false;

@@ -3,6 +3,7 @@
 #include "campaign/runner.h"
 #include "cli/command.h"
 #include "devices/axis.h"
+#include "devices/detector/tracer_backend.h"
 #include "devices/instrument_config.h"
 
 #include <fmt/format.h>
@@ -65,6 +66,7 @@ int run(const CampaignOptions& o) {
   const campaign::Campaign c = load(o.file);
   if (o.dry_run) return dry_run(c);
   campaign::RunOptions options;
+  options.embedded_backend = devices::tracer_backend_factory();
   if (!o.out.empty()) options.output_directory = o.out;
   options.connect = o.connect;
   options.resume = o.resume;

@@ -5,6 +5,7 @@
 #include "campaign/runner.h"
 #include "devices/detector/tracer_backend.h"
 #include "common/campaign_error.h"
+#include "common/embedded_instrument.h"
 #include "common/scratch_files.h"
 
 #include <gtest/gtest.h>
@@ -99,7 +100,7 @@ TEST(MerlChannels, OtherWavelengthCountsAndBadGridsAreLoadErrorsWithTheirLine) {
 TEST(MerlCampaign, DenseTableAgreesWithDirectReadings) {
   const fs::path dir = fresh_directory("dense");
   const Campaign campaign = load_campaign(write_merl_campaign(dir, 0, kIsotropicSample, 40000));
-  RunOptions options;
+  RunOptions options = gonio::testing::tracer_run_options();
   options.output_directory = dir / "out";
   const auto started = std::chrono::steady_clock::now();
   const RunSummary summary = run_campaign(campaign, options);
@@ -190,7 +191,7 @@ TEST(MerlCampaign, KilledMerlScanResumesToTheSameTable) {
   const fs::path dir = fresh_directory("resume");
   const fs::path file = write_merl_campaign(dir, 40, "vcavity:distribution=beckmann,alpha=0.3", 5000, "[550]");  // grey, 5 points; motors at 40×
   const Campaign campaign = load_campaign(file);
-  RunOptions whole;
+  RunOptions whole = gonio::testing::tracer_run_options();
   whole.output_directory = dir / "whole";
   ASSERT_EQ(run_campaign(campaign, whole).exit_status, "success");
 
@@ -210,7 +211,7 @@ TEST(MerlCampaign, KilledMerlScanResumesToTheSameTable) {
   ASSERT_TRUE(WIFSIGNALED(status)) << "the campaign finished before it could be killed";
   EXPECT_FALSE(fs::exists(killed / "merl.binary"));
 
-  RunOptions resume;
+  RunOptions resume = gonio::testing::tracer_run_options();
   resume.output_directory = killed;
   resume.resume = true;
   const RunSummary resumed = run_campaign(campaign, resume);

@@ -1,6 +1,7 @@
 // The campaign runner end to end: the embedded instrument over real Modbus TCP, SIGKILL then
 // --resume, and the remote mode against `gonio serve`.
 #include "campaign/runner.h"
+#include "common/embedded_instrument.h"
 #include "common/scratch_files.h"
 
 #include <gtest/gtest.h>
@@ -100,7 +101,7 @@ pid_t start_campaign_and_wait(const fs::path& file, const fs::path& out, std::si
 TEST(CampaignRunner, SmallCampaignEndToEndOverModbus) {
   const fs::path dir = fresh_directory("e2e");
   const Campaign campaign = load_campaign(write_campaign(dir, 0));
-  RunOptions options;
+  RunOptions options = gonio::testing::tracer_run_options();
   options.output_directory = dir / "out";
   const RunSummary summary = run_campaign(campaign, options);
   EXPECT_EQ(summary.exit_status, "success") << summary.reason;
@@ -120,6 +121,17 @@ TEST(CampaignRunner, SmallCampaignEndToEndOverModbus) {
   EXPECT_NE(record.find("[\"stop\""), std::string::npos);
   // A second run into the same directory refuses to overwrite the journal.
   EXPECT_THROW(run_campaign(campaign, options), std::runtime_error);
+}
+
+// The runner has no detector of its own: without a backend for its embedded instruments it refuses
+// before the journal is created.
+TEST(CampaignRunner, RefusesToRunWithoutAnEmbeddedBackend) {
+  const fs::path dir = fresh_directory("no-backend");
+  const Campaign campaign = load_campaign(write_campaign(dir, 0));
+  RunOptions options;
+  options.output_directory = dir / "out";
+  EXPECT_THROW(run_campaign(campaign, options), std::logic_error);
+  EXPECT_FALSE(fs::exists(dir / "out" / "journal.jsonl"));
 }
 
 // SIGKILL at an arbitrary moment, then --resume: the same results as an uninterrupted run.
