@@ -1,7 +1,8 @@
 #include "devices/instrument_config.h"
 
+#include "config/toml_file.h"
+
 #include <fmt/format.h>
-#include <toml++/toml.h>
 
 #include <cmath>
 #include <set>
@@ -10,6 +11,8 @@
 namespace gonio::devices {
 namespace {
 
+using config::fail_at;  // (a local InstrumentConfig is named `config` below)
+
 // Reads one TOML table, remembering which keys were used so the rest can be reported as unknown.
 class TableReader {
  public:
@@ -17,7 +20,7 @@ class TableReader {
       : table_(table), file_(std::move(file)), prefix_(std::move(prefix)) {}
 
   [[noreturn]] void fail(const toml::node& node, std::string_view key, const std::string& what) const {
-    throw std::runtime_error(fmt::format("{}:{}: {}{}: {}", file_, node.source().begin.line, prefix_, key, what));
+    fail_at(file_, node, fmt::format("{}{}: {}", prefix_, key, what));
   }
 
   const toml::node* find(std::string_view key) {
@@ -42,7 +45,7 @@ class TableReader {
   }
 
   double required_number(std::string_view key, double lo = -INFINITY, double hi = INFINITY) {
-    if (!table_.get(key)) throw std::runtime_error(fmt::format("{}:{}: {}{}: missing", file_, table_.source().begin.line, prefix_, key));
+    if (!table_.get(key)) fail(table_, key, "missing");
     return number(key, 0.0, lo, hi);
   }
 
@@ -121,12 +124,7 @@ std::filesystem::path default_instrument_config_path() {
 
 InstrumentConfig load_instrument_config(const std::filesystem::path& file) {
   const std::string name = file.string();
-  toml::table root;
-  try {
-    root = toml::parse_file(name);
-  } catch (const toml::parse_error& e) {
-    throw std::runtime_error(fmt::format("{}:{}: {}", name, e.source().begin.line, e.description()));
-  }
+  const toml::table root = config::parse_toml_file(file);
   InstrumentConfig config;
   config.source = name;
   TableReader top(root, name, "");
@@ -153,9 +151,8 @@ InstrumentConfig load_instrument_config(const std::filesystem::path& file) {
     config.max_rays_per_exposure = static_cast<std::uint32_t>(
         r.integer("max_rays_per_exposure", config.max_rays_per_exposure, 1, 0xffffffffLL));
     if (config.rays_per_exposure > config.max_rays_per_exposure)
-      throw std::runtime_error(fmt::format("{}:{}: detector.rays_per_exposure: {} exceeds max_rays_per_exposure {}", name,
-                                           t->source().begin.line, config.rays_per_exposure,
-                                           config.max_rays_per_exposure));
+      fail_at(name, *t, fmt::format("detector.rays_per_exposure: {} exceeds max_rays_per_exposure {}",
+                                    config.rays_per_exposure, config.max_rays_per_exposure));
     r.reject_unknown_keys();
   }
   if (const toml::table* t = top.table("beam")) {
@@ -177,13 +174,13 @@ InstrumentConfig load_instrument_config(const std::filesystem::path& file) {
     r.reject_unknown_keys();
   }
   const toml::table* axes = top.table("axes");
-  if (!axes) throw std::runtime_error(fmt::format("{}:{}: axes: missing (one table per axis)", name, root.source().begin.line));
+  if (!axes) fail_at(name, root, "axes: missing (one table per axis)");
   {
     TableReader r(*axes, name, "axes.");
     for (int i = 0; i < axis_count; ++i) {
       const toml::table* axis = r.table(kAxisNames[i]);
       if (!axis)
-        throw std::runtime_error(fmt::format("{}:{}: axes.{}: missing", name, axes->source().begin.line, kAxisNames[i]));
+        fail_at(name, *axes, fmt::format("axes.{}: missing", kAxisNames[i]));
       config.axes[i] = read_axis(*axis, name, kAxisNames[i]);
     }
     r.reject_unknown_keys();

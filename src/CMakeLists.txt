@@ -5,6 +5,7 @@
 
 
 add_subdirectory(core)
+add_subdirectory(config)
 add_subdirectory(numerics)
 add_subdirectory(io)
 add_subdirectory(optics)

@@ -24,6 +24,7 @@ function(gonio_test_area area)
 endfunction()
 
 gonio_test_area(core DEPS gonio_core gonio_numerics)
+gonio_test_area(config DEPS gonio_config)
 gonio_test_area(optics DEPS gonio_optics gonio_numerics)
 gonio_test_area(materials DEPS gonio_materials)
 gonio_test_area(models DEPS gonio_models)

@@ -3,6 +3,7 @@
 #include "devices/registers.h"
 
 #include "campaign/checksum.h"
+#include "config/toml_file.h"
 #include "core/conventions.h"
 #include "geometry/microsurface.h"
 
@@ -65,11 +66,9 @@ class Reader {
  public:
   explicit Reader(std::filesystem::path file) : file_(std::move(file)) {}
 
-  [[noreturn]] void fail(int line, const std::string& what) const {
-    throw std::runtime_error(fmt::format("{}:{}: {}", file_.string(), line, what));
-  }
+  [[noreturn]] void fail(int line, const std::string& what) const { config::fail_at(file_.string(), line, what); }
   [[noreturn]] void fail(const toml::node& node, const std::string& what) const {
-    fail(int(node.source().begin.line), what);
+    config::fail_at(file_.string(), node, what);
   }
   const std::filesystem::path& file() const { return file_; }
 
@@ -79,7 +78,7 @@ class Reader {
       if (allowed.count(std::string(key.str()))) continue;
       std::string expected;
       for (const auto& name : allowed) expected += (expected.empty() ? "" : ", ") + name;
-      fail(int(key.source().begin.line),
+      fail(config::line_of(key),
            fmt::format("unknown key '{}' in {} (expected one of: {})", key.str(), where, expected));
     }
   }
@@ -134,7 +133,7 @@ class Reader {
       for (const toml::node& element : *array) result.push_back(number(element, key, range));
     } else if (auto spec = node.as_table()) {
       check_keys(*spec, {"start", "stop", "step"}, fmt::format("the range '{}'", key));
-      const int line = int(node.source().begin.line);
+      const int line = config::line_of(node);
       const double start = number(required(*spec, "start", line, key), key + ".start", range);
       const double stop = number(required(*spec, "stop", line, key), key + ".stop", range);
       const double step = number(required(*spec, "step", line, key), key + ".step", kAnyNumber);
@@ -194,11 +193,11 @@ Sample read_sample(const Reader& reader, const toml::table& root) {
   const toml::node& node = reader.required(root, "sample", 1, "the campaign");
   const toml::table& table = reader.table(node, "sample");
   reader.check_keys(table, {"spec", "material", "wavelengths_nm"}, "[sample]");
-  const int line = int(node.source().begin.line);
+  const int line = config::line_of(node);
   Sample sample;
   const toml::node& spec_node = reader.required(table, "spec", line, "[sample]");
   sample.spec = reader.string(spec_node, "spec");
-  sample.spec_line = static_cast<int>(spec_node.source().begin.line);
+  sample.spec_line = config::line_of(spec_node);
   const std::string kind = sample.spec.substr(0, sample.spec.find(':'));
   const auto& kinds = geometry::microsurface_kinds();  // the full SPEC is checked by the tracer
   if (std::find(kinds.begin(), kinds.end(), kind) == kinds.end())
@@ -219,7 +218,7 @@ Sample read_sample(const Reader& reader, const toml::table& root) {
   sample.material = "none";
   if (const toml::node* material = table.get("material")) {
     sample.material = reader.string(*material, "material");
-    sample.material_line = static_cast<int>(material->source().begin.line);
+    sample.material_line = config::line_of(*material);
     if (!kMaterials.count(sample.material))
       reader.fail(*material, fmt::format("unknown material '{}' (expected Au, Ag, Cu, Al or none)", sample.material));
   }
@@ -227,7 +226,7 @@ Sample read_sample(const Reader& reader, const toml::table& root) {
   sample.wavelengths_line = line;
   if (const toml::node* wavelengths = table.get("wavelengths_nm")) {
     sample.wavelengths_nm = reader.values(*wavelengths, "wavelengths_nm", kPositive);
-    sample.wavelengths_line = static_cast<int>(wavelengths->source().begin.line);
+    sample.wavelengths_line = config::line_of(*wavelengths);
   }
   return sample;
 }
@@ -314,7 +313,7 @@ ListScan read_list(const Reader& reader, const toml::table& table, int line, con
     const toml::table& point = reader.table(point_node, "points[]");
     reader.check_keys(point, {"theta_i", "phi_i", "theta_r", "phi_r", "sample_rotation", "wavelength_nm"},
                       "a list point");
-    const int point_line = int(point_node.source().begin.line);
+    const int point_line = config::line_of(point_node);
     Geometry g;
     g.theta_i_deg = reader.number(reader.required(point, "theta_i", point_line, "a list point"), "theta_i", kTheta);
     g.theta_r_deg = reader.number(reader.required(point, "theta_r", point_line, "a list point"), "theta_r", kTheta);
@@ -338,7 +337,7 @@ ListScan read_list(const Reader& reader, const toml::table& table, int line, con
 Scan read_scan(const Reader& reader, const toml::node& node, std::size_t number, const Sample& sample,
                std::uint64_t default_rays) {
   const toml::table& table = reader.table(node, "scan");
-  const int line = int(node.source().begin.line);
+  const int line = config::line_of(node);
   Scan scan;
   scan.line = line;
   const toml::node& type_node = reader.required(table, "type", line, "[[scan]]");
@@ -420,7 +419,7 @@ Scan read_scan(const Reader& reader, const toml::node& node, std::size_t number,
       reader.fail(*table.get("theta_i"), "'theta_i' of a merl scan lists a value twice (one tally per theta_i)");
     // Wavelengths → channels: where the list was written (the scan's key or the sample's).
     const toml::node* wavelength_node = table.get("wavelength_nm");
-    const int wavelength_line = wavelength_node ? int(wavelength_node->source().begin.line) : sample.wavelengths_line;
+    const int wavelength_line = wavelength_node ? config::line_of(*wavelength_node) : sample.wavelengths_line;
     std::vector<double> wavelengths = s.light.wavelengths_nm;
     const bool grey = wavelengths.size() == 1 || sample.material == "none";
     if (grey) {
@@ -449,13 +448,7 @@ Scan read_scan(const Reader& reader, const toml::node& node, std::size_t number,
 
 Campaign parse_campaign(const std::string& text, const std::filesystem::path& file) {
   const Reader reader(file);
-  toml::table root;
-  try {
-    root = toml::parse(text, file.string());
-  } catch (const toml::parse_error& error) {
-    throw std::runtime_error(fmt::format("{}:{}: TOML syntax error: {}", file.string(), error.source().begin.line,
-                                         error.description()));
-  }
+  const toml::table root = config::parse_toml(text, file.string());
   reader.check_keys(root,
                     {"name", "rays_per_point", "seed", "output_directory", "sample", "instrument", "metadata", "scan"},
                     "the campaign");

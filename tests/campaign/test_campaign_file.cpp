@@ -214,7 +214,7 @@ TEST(CampaignFile, UnknownSampleKindAndMaterialAreErrors) {
 }
 
 TEST(CampaignFile, TomlSyntaxErrorsNameTheirLine) {
-  expect_error("rays_per_point = 1\n[sample\n", 2, "TOML syntax error");
+  EXPECT_THAT(error_of("rays_per_point = 1\n[sample\n"), StartsWith("bad.toml:2:8: TOML syntax error: "));
 }
 
 TEST(CampaignFile, MissingFileIsAnError) {
