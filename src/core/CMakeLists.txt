@@ -1,4 +1,4 @@
-gonio_library(gonio_core DEPS glm::glm quadmath)
+gonio_library(gonio_core DEPS glm::glm fmt::fmt quadmath)
 # quadmath.h is installed in GCC's private include directory, which only g++ searches. clang
 # compiles it too (Debian 12's clang 14 has __float128 and the Q literal suffix): let it find the
 # header there, searched last so that GCC's other headers never shadow clang's own.

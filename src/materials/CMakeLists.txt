@@ -1,2 +1,2 @@
 # Complex refractive-index tables (configs/materials/) and their interpolation.
-gonio_library(gonio_materials DEPS gonio_optics)
+gonio_library(gonio_materials)

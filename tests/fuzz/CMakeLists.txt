@@ -62,7 +62,7 @@ function(gonio_fuzz_target name)
   endif()
 endfunction()
 
-gonio_fuzz_target(campaign DICT toml.dict DEPS gonio_campaign)
+gonio_fuzz_target(campaign DICT toml.dict DEPS gonio_campaign gonio_devices)
 gonio_fuzz_target(instrument_config DICT toml.dict DEPS gonio_devices)
 gonio_fuzz_target(results_csv DICT csv.dict DEPS gonio_fit)
 gonio_fuzz_target(mesh_obj SOURCE fuzz_mesh.cpp DICT mesh.dict DEFINITIONS GONIO_FUZZ_MESH_EXTENSION=".obj" DEPS gonio_geometry)
