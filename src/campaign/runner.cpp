@@ -2,7 +2,6 @@
 
 #include "campaign/journal.h"
 #include "campaign/outputs.h"
-#include "devices/detector/tracer_backend.h"
 #include "devices/modbus_client.h"
 #include "devices/modbus_server.h"
 #include "geometry/microsurface.h"
@@ -26,18 +25,6 @@ using namespace std::chrono_literals;
 
 std::string where(const Campaign& campaign, int line) {
   return line > 0 ? fmt::format("{}:{}", campaign.file.string(), line) : campaign.file.string();
-}
-
-// The instrument's result registers, as the point's record keeps them.
-void take_measurement(PointResult& result, const devices::MeasurementResult& measured) {
-  result.brdf = measured.brdf;
-  result.brdf_stderr = measured.brdf_stderr;
-  result.cosine_corrected_brdf = measured.cosine_corrected_brdf;
-  result.single_bounce_brdf = measured.single_bounce_brdf;
-  result.multiple_bounce_brdf = measured.multiple_bounce_brdf;
-  result.single_bounce_brdf_stderr = measured.single_bounce_brdf_stderr;
-  result.multiple_bounce_brdf_stderr = measured.multiple_bounce_brdf_stderr;
-  result.solid_angle_sr = measured.solid_angle_sr;
 }
 
 double now_unix_s() {
@@ -64,8 +51,8 @@ devices::InstrumentConfig embedded_config(const Campaign& campaign, const std::s
 // An instrument served in-process over real Modbus TCP on loopback.
 class EmbeddedInstrument {
  public:
-  explicit EmbeddedInstrument(const devices::InstrumentConfig& config)
-      : server_(config, devices::tracer_backend_factory(), devices::ServerOptions::from_config(config)) {
+  EmbeddedInstrument(const devices::InstrumentConfig& config, const devices::MeasurementBackendFactory& backend)
+      : server_(config, backend, devices::ServerOptions::from_config(config)) {
     server_.start();
   }
   ~EmbeddedInstrument() { server_.stop(); }
@@ -141,7 +128,7 @@ void measure_hemispherical_point(devices::InstrumentClient& client, const RunOpt
     grid = client.measure_hemisphere(scan.theta_o_bins, scan.phi_o_bins, kMeasureTimeout);
   });
   const devices::MeasurementResult& summary = grid.status.result;
-  take_measurement(result, summary);  // brdf = ρ/π
+  result.measured = summary;  // brdf = ρ/π
   result.extra = {{"hemisphere",
                    {{"theta_bins", grid.theta_bins},
                     {"phi_bins", grid.phi_bins},
@@ -158,7 +145,8 @@ nlohmann::json measure_reference(const Campaign& campaign, const Plan& plan, con
   const double theta_r = theta_i >= campaign.instrument.guard_angle_deg + 1.0 ? 0.0
                                                                              : theta_i + campaign.instrument.guard_angle_deg + 1.0;
   const double wavelength = campaign.sample.wavelengths_nm.empty() ? 550.0 : campaign.sample.wavelengths_nm.front();
-  EmbeddedInstrument reference(embedded_config(campaign, fmt::format("lambertian:albedo={}", kAlbedo), "none"));
+  EmbeddedInstrument reference(embedded_config(campaign, fmt::format("lambertian:albedo={}", kAlbedo), "none"),
+                               options.embedded_backend);
   devices::InstrumentClient client(reference.endpoint());
   devices::InstrumentStatus status;
   with_reconnect(client, options, [&] {
@@ -237,6 +225,8 @@ std::string RunProgress::text() const {
 }
 
 RunSummary run_campaign(const Campaign& campaign, const RunOptions& options) {
+  if (!options.embedded_backend)
+    throw std::logic_error("run_campaign: RunOptions::embedded_backend is empty (the embedded instruments' detector)");
   const Plan plan = plan_campaign(campaign);
   validate_campaign_against_instrument(campaign, plan);
 
@@ -284,7 +274,7 @@ RunSummary run_campaign(const Campaign& campaign, const RunOptions& options) {
     std::string endpoint = options.connect;
     if (endpoint.empty()) {
       embedded = std::make_unique<EmbeddedInstrument>(
-          embedded_config(campaign, campaign.sample.spec, campaign.sample.material));
+          embedded_config(campaign, campaign.sample.spec, campaign.sample.material), options.embedded_backend);
       endpoint = embedded->endpoint();
     }
     devices::InstrumentClient client(endpoint);
@@ -322,7 +312,7 @@ RunSummary run_campaign(const Campaign& campaign, const RunOptions& options) {
                                        campaign.instrument.detector_aperture_deg, seed});
             status = client.measure(kMeasureTimeout);
           });
-          take_measurement(result, status.result);
+          result.measured = status.result;
         }
       } catch (const devices::MeasurementFailed& e) {
         result.status = std::string("failed:") + e.what();
