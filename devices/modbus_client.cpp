@@ -2,6 +2,7 @@
 
 #include "devices/instrument.h"
 #include "devices/register_codec.h"
+#include "devices/register_map.h"
 
 #include <modbus.h>
 
@@ -12,8 +13,6 @@
 
 namespace gonio::devices {
 namespace {
-
-std::string_view table_name(RegisterTable table) { return table == RegisterTable::holding ? "holding" : "input"; }
 
 // "holding register 0-1 (light_theta_target)" for a block that starts at a known register.
 std::string describe_block(RegisterTable table, int address, int count) {

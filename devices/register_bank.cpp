@@ -30,13 +30,6 @@ double get(const std::uint16_t* image, const Register& reg) {
   return image[reg.address];
 }
 
-constexpr std::array<Register, axis_count> kTargets{holding::light_theta_target, holding::light_phi_target,
-                                                    holding::detector_theta_target, holding::detector_phi_target,
-                                                    holding::sample_rotation_target};
-constexpr std::array<Register, axis_count> kActuals{input::light_theta_actual, input::light_phi_actual,
-                                                    input::detector_theta_actual, input::detector_phi_actual,
-                                                    input::sample_rotation_actual};
-
 bool overlaps(const Register& reg, int address, int count) {
   return reg.address < address + count && address < reg.address + reg.words();
 }
@@ -44,14 +37,14 @@ bool overlaps(const Register& reg, int address, int count) {
 }  // namespace
 
 std::optional<BankError> RegisterBank::check_block(RegisterTable table, int address, int count, int max_count) const {
-  const char* table_name = table == RegisterTable::holding ? "holding" : "input";
   if (count < 1 || count > max_count)
     return BankError{ModbusException::illegal_data_value,
-                     fmt::format("{} registers: quantity {} is outside [1, {}]", table_name, count, max_count)};
+                     fmt::format("{} registers: quantity {} is outside [1, {}]", table_name(table), count, max_count)};
   for (int a = address; a < address + count; ++a) {
     const Register* reg = find_register(table, a);
     if (!reg)
-      return BankError{ModbusException::illegal_data_address, fmt::format("{} register {} is not mapped", table_name, a)};
+      return BankError{ModbusException::illegal_data_address,
+                       fmt::format("{} register {} is not mapped", table_name(table), a)};
     if (table == RegisterTable::holding && reg->address >= holding::fault_first && !fault_injection_)
       return BankError{ModbusException::illegal_data_address,
                        fmt::format("{} is off: fault injection needs a server started with --fault-injection",
@@ -64,46 +57,15 @@ std::optional<BankError> RegisterBank::check_block(RegisterTable table, int addr
 }
 
 void RegisterBank::holding_image(std::uint16_t* image) const {
-  const InstrumentSettings s = instrument_.settings();
-  for (int i = 0; i < axis_count; ++i) put(image, kTargets[i], s.target_deg[i]);
-  put(image, holding::wavelength_nm, s.wavelength_nm);
-  put(image, holding::rays_per_exposure, s.rays_per_exposure);
-  put(image, holding::detector_aperture_deg, s.aperture_half_angle_deg);
-  put(image, holding::command, static_cast<std::uint16_t>(instrument_.last_command()));
-  put(image, holding::time_scale, s.time_scale);
-  put(image, holding::measurement_seed, s.measurement_seed);
-  put(image, holding::hemisphere_theta_bins, s.hemisphere_theta_bins);
-  put(image, holding::hemisphere_phi_bins, s.hemisphere_phi_bins);
-  put(image, holding::fault_delay_next_reply_ms, faults_.delay_next_reply_ms);
-  put(image, holding::fault_drop_next_requests, faults_.drop_next_requests);
-  put(image, holding::fault_exception_code, faults_.exception_code);
-  put(image, holding::fault_exception_count, faults_.exception_count);
-  put(image, holding::fault_fail_next_measurements, instrument_.pending_measurement_failures());
+  const HoldingState state{instrument_.settings(), instrument_.last_command(), faults_,
+                           instrument_.pending_measurement_failures()};
+  for (const auto& row : holding_rows()) put(image, row.reg, row.read(state));
 }
 
 void RegisterBank::input_image(std::uint16_t* image) const {
-  const InstrumentSnapshot s = instrument_.snapshot();
-  put(image, input::status, s.status);
-  put(image, input::alarm_code, static_cast<std::uint16_t>(s.alarm));
-  for (int i = 0; i < axis_count; ++i) put(image, kActuals[i], s.actual_deg[i]);
-  put(image, input::detector_signal, s.result.detector_signal);
-  put(image, input::brdf, s.result.brdf);
-  put(image, input::brdf_stderr, s.result.brdf_stderr);
-  put(image, input::measurement_count, s.measurement_count);
-  put(image, input::cosine_corrected_brdf, s.result.cosine_corrected_brdf);
-  put(image, input::single_bounce_brdf, s.result.single_bounce_brdf);
-  put(image, input::multiple_bounce_brdf, s.result.multiple_bounce_brdf);
-  put(image, input::single_bounce_brdf_stderr, s.result.single_bounce_brdf_stderr);
-  put(image, input::multiple_bounce_brdf_stderr, s.result.multiple_bounce_brdf_stderr);
-  put(image, input::solid_angle_sr, s.result.solid_angle_sr);
-  put(image, input::simulated_clock_ms, std::fmod(std::floor(s.simulated_time_s * 1000.0), 4294967296.0));
-  const auto [wl_min, wl_max] = instrument_.wavelength_range_nm();
-  put(image, input::wavelength_min_nm, wl_min);
-  put(image, input::wavelength_max_nm, wl_max);
-  put(image, input::result_seed, s.result_seed);
-  put(image, input::result_kind, static_cast<std::uint16_t>(s.result_kind));
-  put(image, input::tally_theta_bins, s.tally_theta_bins);
-  put(image, input::tally_phi_bins, s.tally_phi_bins);
+  const auto [wavelength_min_nm, wavelength_max_nm] = instrument_.wavelength_range_nm();
+  const InputState state{instrument_.snapshot(), wavelength_min_nm, wavelength_max_nm};
+  for (const auto& row : input_rows()) put(image, row.reg, row.read(state));
 }
 
 std::optional<BankError> RegisterBank::read_tally(int address, int count, std::uint16_t* out) const {
@@ -163,39 +125,24 @@ std::optional<BankError> RegisterBank::write(int address, int count, const std::
   holding_image(image.data());
   std::copy(values, values + count, image.begin() + address);
 
-  InstrumentSettings next = instrument_.settings();
-  for (int i = 0; i < axis_count; ++i)
-    if (overlaps(kTargets[i], address, count)) next.target_deg[i] = get(image.data(), kTargets[i]);
-  if (overlaps(holding::wavelength_nm, address, count)) next.wavelength_nm = get(image.data(), holding::wavelength_nm);
-  if (overlaps(holding::rays_per_exposure, address, count))
-    next.rays_per_exposure = static_cast<std::uint32_t>(get(image.data(), holding::rays_per_exposure));
-  if (overlaps(holding::detector_aperture_deg, address, count))
-    next.aperture_half_angle_deg = get(image.data(), holding::detector_aperture_deg);
-  if (overlaps(holding::time_scale, address, count)) next.time_scale = get(image.data(), holding::time_scale);
-  if (overlaps(holding::measurement_seed, address, count))
-    next.measurement_seed = static_cast<std::uint32_t>(get(image.data(), holding::measurement_seed));
-  if (overlaps(holding::hemisphere_theta_bins, address, count))
-    next.hemisphere_theta_bins = image[holding::hemisphere_theta_bins.address];
-  if (overlaps(holding::hemisphere_phi_bins, address, count))
-    next.hemisphere_phi_bins = image[holding::hemisphere_phi_bins.address];
-  if (overlaps(holding::fault_exception_code, address, count)) {
-    const auto code = image[holding::fault_exception_code.address];
-    if (code > 0x0B)
-      return BankError{ModbusException::illegal_data_value,
-                       fmt::format("{}: {} is not a Modbus exception code", describe(holding::fault_exception_code), code)};
+  // Decode every register the block touches, then apply: settings (all or none), faults, actions.
+  HoldingWrite next{instrument_.settings(), faults_, std::nullopt, std::nullopt, std::nullopt};
+  for (const auto& row : holding_rows()) {
+    if (!overlaps(row.reg, address, count)) continue;
+    if (!row.writable())
+      return BankError{ModbusException::illegal_data_address, fmt::format("{} is read-only", describe(row.reg))};
+    row.write(next, get(image.data(), row.reg));
+    if (next.refusal)
+      return BankError{ModbusException::illegal_data_value, fmt::format("{}: {}", describe(row.reg), *next.refusal)};
   }
-  if (auto refusal = instrument_.update_settings(next)) {
+  if (auto refusal = instrument_.update_settings(next.settings)) {
     // Name the register the refused value came from (the first one of the block that changed).
     return BankError{refusal->exception, fmt::format("write {}-{}: {}", address, address + count - 1, refusal->reason)};
   }
-  faults_.delay_next_reply_ms = image[holding::fault_delay_next_reply_ms.address];
-  faults_.drop_next_requests = image[holding::fault_drop_next_requests.address];
-  faults_.exception_code = image[holding::fault_exception_code.address];
-  faults_.exception_count = image[holding::fault_exception_count.address];
-  if (overlaps(holding::fault_fail_next_measurements, address, count))
-    instrument_.fail_next_measurements(image[holding::fault_fail_next_measurements.address]);
-  if (overlaps(holding::command, address, count)) {
-    const std::uint16_t code = image[holding::command.address];
+  faults_ = next.faults;
+  if (next.fail_next_measurements) instrument_.fail_next_measurements(*next.fail_next_measurements);
+  if (next.command) {
+    const std::uint16_t code = *next.command;
     if (auto refusal = instrument_.command(code))
       return BankError{refusal->exception, fmt::format("{} = {} ({}): {}", describe(holding::command), code,
                                                        command_name(code), refusal->reason)};

@@ -1,23 +1,15 @@
 #pragma once
-// The register map applied to an Instrument: turns register blocks into typed settings and
-// commands and back, and decides the Modbus exception for every bad access. Knows nothing of
+// The register map (register_map.h) applied to an Instrument: turns register blocks into typed
+// settings and commands and back, and decides the Modbus exception for every bad access. Knows nothing of
 // sockets or libmodbus, so the server (TCP and RTU alike) is only framing around it.
 #include "devices/instrument.h"
-#include "devices/registers.h"
+#include "devices/register_map.h"
 
 #include <cstdint>
 #include <optional>
 #include <string>
 
 namespace gonio::devices {
-
-// Server-side fault injection set through the magic holding registers 100-103.
-struct ReplyFaults {
-  std::uint16_t delay_next_reply_ms = 0;
-  std::uint16_t drop_next_requests = 0;
-  std::uint16_t exception_code = 0;
-  std::uint16_t exception_count = 0;
-};
 
 struct BankError {
   ModbusException exception;
@@ -44,8 +36,10 @@ class RegisterBank {
  private:
   std::optional<BankError> check_block(RegisterTable table, int address, int count, int max_count) const;
   std::optional<BankError> read_tally(int address, int count, std::uint16_t* out) const;
-  void holding_image(std::uint16_t* image) const;  // holding::table_size registers
-  void input_image(std::uint16_t* image) const;    // input::table_size registers
+  // Every register of the table, from its row's read accessor: holding::table_size or
+  // input::table_size registers.
+  void holding_image(std::uint16_t* image) const;
+  void input_image(std::uint16_t* image) const;
 
   Instrument& instrument_;
   bool fault_injection_;

@@ -4,19 +4,20 @@
 
 namespace gonio::devices {
 
-std::string describe(const Register& reg) {
-  const char* table = reg.table == RegisterTable::holding ? "holding" : "input";
-  if (reg.words() == 1) return fmt::format("{} register {} ({})", table, reg.address, reg.name);
-  return fmt::format("{} register {}-{} ({})", table, reg.address, reg.address + 1, reg.name);
+std::string_view table_name(RegisterTable table) { return table == RegisterTable::holding ? "holding" : "input"; }
+
+std::string_view type_name(RegisterType type) {
+  switch (type) {
+    case RegisterType::u16: return "u16";
+    case RegisterType::u32: return "u32";
+    case RegisterType::f32: return "f32";
+  }
+  return "?";
 }
 
-const Register* find_register(RegisterTable table, int address) {
-  auto search = [address](const auto& registers) -> const Register* {
-    for (const Register& reg : registers)
-      if (address >= reg.address && address < reg.address + reg.words()) return &reg;
-    return nullptr;
-  };
-  return table == RegisterTable::holding ? search(holding::all) : search(input::all);
+std::string describe(const Register& reg) {
+  if (reg.words() == 1) return fmt::format("{} register {} ({})", table_name(reg.table), reg.address, reg.name);
+  return fmt::format("{} register {}-{} ({})", table_name(reg.table), reg.address, reg.address + 1, reg.name);
 }
 
 std::string_view exception_text(int exception_code) {

@@ -1,6 +1,8 @@
 #pragma once
-// THE register map of the mock goniometer: the one place server, client and tests take addresses
-// from (in the manner of libmodbus' tests/unit-test.h). Documented for users in REGISTERS.md.
+// The registers of the mock goniometer by name: what server, client and tests address them by (in
+// the manner of libmodbus' tests/unit-test.h). The table that serves them, one row per register
+// with how it is read from and written to the instrument, is devices/register_map.cpp; users
+// read it in REGISTERS.md (checked against the table by tests/devices/test_registers_doc.cpp).
 //
 // PDU addresses are 0-based. 32-bit values take two registers, high word first, big-endian
 // bytes (ABCD, see register_codec.h). Addresses 0-16 (holding) and 0-19 (input) are the public
@@ -20,43 +22,46 @@ struct Register {
   std::uint16_t address;
   RegisterType type;
   std::string_view name;
+  std::string_view unit;  // of the value as the register holds it ("deg", "1/sr"); empty for codes and counts
 
   constexpr int words() const { return type == RegisterType::u16 ? 1 : 2; }
 };
 
 // "holding register 12-13 (rays_per_exposure)", for error messages on both ends of the link.
 std::string describe(const Register& reg);
+std::string_view table_name(RegisterTable table);  // "holding", "input"
+std::string_view type_name(RegisterType type);     // "u16", "u32", "f32", as REGISTERS.md writes them
 
 namespace holding {
-constexpr Register light_theta_target{RegisterTable::holding, 0, RegisterType::f32, "light_theta_target"};
-constexpr Register light_phi_target{RegisterTable::holding, 2, RegisterType::f32, "light_phi_target"};
-constexpr Register detector_theta_target{RegisterTable::holding, 4, RegisterType::f32, "detector_theta_target"};
-constexpr Register detector_phi_target{RegisterTable::holding, 6, RegisterType::f32, "detector_phi_target"};
-constexpr Register sample_rotation_target{RegisterTable::holding, 8, RegisterType::f32, "sample_rotation_target"};
-constexpr Register wavelength_nm{RegisterTable::holding, 10, RegisterType::f32, "wavelength_nm"};
-constexpr Register rays_per_exposure{RegisterTable::holding, 12, RegisterType::u32, "rays_per_exposure"};
-constexpr Register detector_aperture_deg{RegisterTable::holding, 14, RegisterType::f32, "detector_aperture_deg"};
-constexpr Register command{RegisterTable::holding, 16, RegisterType::u16, "command"};
+constexpr Register light_theta_target{RegisterTable::holding, 0, RegisterType::f32, "light_theta_target", "deg"};
+constexpr Register light_phi_target{RegisterTable::holding, 2, RegisterType::f32, "light_phi_target", "deg"};
+constexpr Register detector_theta_target{RegisterTable::holding, 4, RegisterType::f32, "detector_theta_target", "deg"};
+constexpr Register detector_phi_target{RegisterTable::holding, 6, RegisterType::f32, "detector_phi_target", "deg"};
+constexpr Register sample_rotation_target{RegisterTable::holding, 8, RegisterType::f32, "sample_rotation_target",
+                                          "deg"};
+constexpr Register wavelength_nm{RegisterTable::holding, 10, RegisterType::f32, "wavelength_nm", "nm"};
+constexpr Register rays_per_exposure{RegisterTable::holding, 12, RegisterType::u32, "rays_per_exposure", "rays"};
+constexpr Register detector_aperture_deg{RegisterTable::holding, 14, RegisterType::f32, "detector_aperture_deg", "deg"};
+constexpr Register command{RegisterTable::holding, 16, RegisterType::u16, "command", ""};
 // Extras (gonio-specific).
-constexpr Register time_scale{RegisterTable::holding, 17, RegisterType::f32, "time_scale"};
-constexpr Register measurement_seed{RegisterTable::holding, 19, RegisterType::u32, "measurement_seed"};
+constexpr Register time_scale{RegisterTable::holding, 17, RegisterType::f32, "time_scale", ""};
+constexpr Register measurement_seed{RegisterTable::holding, 19, RegisterType::u32, "measurement_seed", ""};
 // The hemispherical (imaging) detector's tally grid for MEASURE_HEMISPHERE: bins uniform in θo
 // on [0°, 90°] and in φo on [0°, 360°), φo from the instrument's +x (not the sample's).
-constexpr Register hemisphere_theta_bins{RegisterTable::holding, 21, RegisterType::u16, "hemisphere_theta_bins"};
-constexpr Register hemisphere_phi_bins{RegisterTable::holding, 22, RegisterType::u16, "hemisphere_phi_bins"};
+constexpr Register hemisphere_theta_bins{RegisterTable::holding, 21, RegisterType::u16, "hemisphere_theta_bins",
+                                         "bins"};
+constexpr Register hemisphere_phi_bins{RegisterTable::holding, 22, RegisterType::u16, "hemisphere_phi_bins", "bins"};
 // Fault injection ("magic" registers for testing clients; see REGISTERS.md).
-constexpr Register fault_delay_next_reply_ms{RegisterTable::holding, 100, RegisterType::u16, "fault_delay_next_reply_ms"};
-constexpr Register fault_drop_next_requests{RegisterTable::holding, 101, RegisterType::u16, "fault_drop_next_requests"};
-constexpr Register fault_exception_code{RegisterTable::holding, 102, RegisterType::u16, "fault_exception_code"};
-constexpr Register fault_exception_count{RegisterTable::holding, 103, RegisterType::u16, "fault_exception_count"};
-constexpr Register fault_fail_next_measurements{RegisterTable::holding, 104, RegisterType::u16, "fault_fail_next_measurements"};
+constexpr Register fault_delay_next_reply_ms{RegisterTable::holding, 100, RegisterType::u16,
+                                             "fault_delay_next_reply_ms", "ms"};
+constexpr Register fault_drop_next_requests{RegisterTable::holding, 101, RegisterType::u16, "fault_drop_next_requests",
+                                            "requests"};
+constexpr Register fault_exception_code{RegisterTable::holding, 102, RegisterType::u16, "fault_exception_code", ""};
+constexpr Register fault_exception_count{RegisterTable::holding, 103, RegisterType::u16, "fault_exception_count",
+                                         "requests"};
+constexpr Register fault_fail_next_measurements{RegisterTable::holding, 104, RegisterType::u16,
+                                                "fault_fail_next_measurements", "measurements"};
 
-inline constexpr std::array all{light_theta_target, light_phi_target, detector_theta_target, detector_phi_target,
-                                sample_rotation_target, wavelength_nm, rays_per_exposure, detector_aperture_deg,
-                                command, time_scale, measurement_seed, hemisphere_theta_bins,
-                                hemisphere_phi_bins, fault_delay_next_reply_ms,
-                                fault_drop_next_requests, fault_exception_code, fault_exception_count,
-                                fault_fail_next_measurements};
 inline constexpr std::uint16_t table_size = 105;  // addresses 0 .. table_size-1 (with holes: 23-99)
 // The fault-injection registers: addresses fault_first .. table_size-1, mapped only on a server
 // started with fault injection on (ServerOptions::fault_injection).
@@ -64,41 +69,36 @@ inline constexpr std::uint16_t fault_first = fault_delay_next_reply_ms.address;
 }  // namespace holding
 
 namespace input {
-constexpr Register status{RegisterTable::input, 0, RegisterType::u16, "status"};
-constexpr Register alarm_code{RegisterTable::input, 1, RegisterType::u16, "alarm_code"};
-constexpr Register light_theta_actual{RegisterTable::input, 2, RegisterType::f32, "light_theta_actual"};
-constexpr Register light_phi_actual{RegisterTable::input, 4, RegisterType::f32, "light_phi_actual"};
-constexpr Register detector_theta_actual{RegisterTable::input, 6, RegisterType::f32, "detector_theta_actual"};
-constexpr Register detector_phi_actual{RegisterTable::input, 8, RegisterType::f32, "detector_phi_actual"};
-constexpr Register sample_rotation_actual{RegisterTable::input, 10, RegisterType::f32, "sample_rotation_actual"};
-constexpr Register detector_signal{RegisterTable::input, 12, RegisterType::f32, "detector_signal"};
-constexpr Register brdf{RegisterTable::input, 14, RegisterType::f32, "brdf"};
-constexpr Register brdf_stderr{RegisterTable::input, 16, RegisterType::f32, "brdf_stderr"};
-constexpr Register measurement_count{RegisterTable::input, 18, RegisterType::u32, "measurement_count"};
+constexpr Register status{RegisterTable::input, 0, RegisterType::u16, "status", "bits"};
+constexpr Register alarm_code{RegisterTable::input, 1, RegisterType::u16, "alarm_code", ""};
+constexpr Register light_theta_actual{RegisterTable::input, 2, RegisterType::f32, "light_theta_actual", "deg"};
+constexpr Register light_phi_actual{RegisterTable::input, 4, RegisterType::f32, "light_phi_actual", "deg"};
+constexpr Register detector_theta_actual{RegisterTable::input, 6, RegisterType::f32, "detector_theta_actual", "deg"};
+constexpr Register detector_phi_actual{RegisterTable::input, 8, RegisterType::f32, "detector_phi_actual", "deg"};
+constexpr Register sample_rotation_actual{RegisterTable::input, 10, RegisterType::f32, "sample_rotation_actual", "deg"};
+constexpr Register detector_signal{RegisterTable::input, 12, RegisterType::f32, "detector_signal", ""};
+constexpr Register brdf{RegisterTable::input, 14, RegisterType::f32, "brdf", "1/sr"};
+constexpr Register brdf_stderr{RegisterTable::input, 16, RegisterType::f32, "brdf_stderr", "1/sr"};
+constexpr Register measurement_count{RegisterTable::input, 18, RegisterType::u32, "measurement_count", ""};
 // Extras (gonio-specific): the rest of the last result, the clock, the backend's range.
-constexpr Register cosine_corrected_brdf{RegisterTable::input, 20, RegisterType::f32, "cosine_corrected_brdf"};
-constexpr Register single_bounce_brdf{RegisterTable::input, 22, RegisterType::f32, "single_bounce_brdf"};
-constexpr Register multiple_bounce_brdf{RegisterTable::input, 24, RegisterType::f32, "multiple_bounce_brdf"};
-constexpr Register solid_angle_sr{RegisterTable::input, 26, RegisterType::f32, "solid_angle_sr"};
-constexpr Register simulated_clock_ms{RegisterTable::input, 28, RegisterType::u32, "simulated_clock_ms"};
-constexpr Register wavelength_min_nm{RegisterTable::input, 30, RegisterType::f32, "wavelength_min_nm"};
-constexpr Register wavelength_max_nm{RegisterTable::input, 32, RegisterType::f32, "wavelength_max_nm"};
-constexpr Register result_seed{RegisterTable::input, 34, RegisterType::u32, "result_seed"};
+constexpr Register cosine_corrected_brdf{RegisterTable::input, 20, RegisterType::f32, "cosine_corrected_brdf", "1/sr"};
+constexpr Register single_bounce_brdf{RegisterTable::input, 22, RegisterType::f32, "single_bounce_brdf", "1/sr"};
+constexpr Register multiple_bounce_brdf{RegisterTable::input, 24, RegisterType::f32, "multiple_bounce_brdf", "1/sr"};
+constexpr Register solid_angle_sr{RegisterTable::input, 26, RegisterType::f32, "solid_angle_sr", "sr"};
+constexpr Register simulated_clock_ms{RegisterTable::input, 28, RegisterType::u32, "simulated_clock_ms", "ms"};
+constexpr Register wavelength_min_nm{RegisterTable::input, 30, RegisterType::f32, "wavelength_min_nm", "nm"};
+constexpr Register wavelength_max_nm{RegisterTable::input, 32, RegisterType::f32, "wavelength_max_nm", "nm"};
+constexpr Register result_seed{RegisterTable::input, 34, RegisterType::u32, "result_seed", ""};
 // What the result registers hold (ResultKind) and, for a hemispherical result, its tally grid.
-constexpr Register result_kind{RegisterTable::input, 36, RegisterType::u16, "result_kind"};
-constexpr Register tally_theta_bins{RegisterTable::input, 37, RegisterType::u16, "tally_theta_bins"};
-constexpr Register tally_phi_bins{RegisterTable::input, 38, RegisterType::u16, "tally_phi_bins"};
+constexpr Register result_kind{RegisterTable::input, 36, RegisterType::u16, "result_kind", ""};
+constexpr Register tally_theta_bins{RegisterTable::input, 37, RegisterType::u16, "tally_theta_bins", "bins"};
+constexpr Register tally_phi_bins{RegisterTable::input, 38, RegisterType::u16, "tally_phi_bins", "bins"};
 // Standard uncertainties of the single- and multiple-bounce parts (the replicate spread of each).
-constexpr Register single_bounce_brdf_stderr{RegisterTable::input, 39, RegisterType::f32, "single_bounce_brdf_stderr"};
+constexpr Register single_bounce_brdf_stderr{RegisterTable::input, 39, RegisterType::f32, "single_bounce_brdf_stderr",
+                                             "1/sr"};
 constexpr Register multiple_bounce_brdf_stderr{RegisterTable::input, 41, RegisterType::f32,
-                                               "multiple_bounce_brdf_stderr"};
+                                               "multiple_bounce_brdf_stderr", "1/sr"};
 
-inline constexpr std::array all{status, alarm_code, light_theta_actual, light_phi_actual, detector_theta_actual,
-                                detector_phi_actual, sample_rotation_actual, detector_signal, brdf, brdf_stderr,
-                                measurement_count, cosine_corrected_brdf, single_bounce_brdf,
-                                multiple_bounce_brdf, solid_angle_sr, simulated_clock_ms, wavelength_min_nm,
-                                wavelength_max_nm, result_seed, result_kind, tally_theta_bins, tally_phi_bins,
-                                single_bounce_brdf_stderr, multiple_bounce_brdf_stderr};
 inline constexpr std::uint16_t table_size = 43;  // the status block: one FC04 read (≤ 125)
 }  // namespace input
 
@@ -116,9 +116,6 @@ inline constexpr int input_space = brdf_stderr_base + 2 * max_cells;  // input a
 inline constexpr int default_theta_bins = 45, default_phi_bins = 90;  // power-on: 2° × 4° bins
 }  // namespace tally
 
-
-// The register that covers `address` in `table`, or nullptr for a hole / past the end.
-const Register* find_register(RegisterTable table, int address);
 
 // Command register values.
 enum class Command : std::uint16_t {

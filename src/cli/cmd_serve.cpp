@@ -6,12 +6,14 @@
 #include "devices/detector/tracer_backend.h"
 #include "devices/instrument_config.h"
 #include "devices/modbus_server.h"
+#include "devices/register_map.h"
 
 #include <pthread.h>
 #include <signal.h>
 #include <spdlog/spdlog.h>
 
 #include <cmath>
+#include <iostream>
 #include <thread>
 
 namespace gonio::cli {
@@ -30,9 +32,14 @@ struct ServeOptions {
   std::string rtu_device;
   bool verbose = false;
   bool fault_injection = false;
+  bool list_registers = false;
 };
 
 int serve(const ServeOptions& o) {
+  if (o.list_registers) {
+    std::cout << register_list_text();
+    return 0;
+  }
   InstrumentConfig config;
   const std::filesystem::path file = o.config_file.empty() ? default_instrument_config_path() : std::filesystem::path(o.config_file);
   try {
@@ -93,6 +100,8 @@ CommandRegistration registration{
       sub.add_flag("--verbose", o->verbose, "Log every request");
       sub.add_flag("--fault-injection", o->fault_injection,
                    "Map the fault-injection registers (holding 100-104) for testing clients; off by default");
+      sub.add_flag("--list-registers", o->list_registers,
+                   "Print the register map (table, address, name, type, access, unit) and exit");
       return [o] { return serve(*o); };
     }};
 

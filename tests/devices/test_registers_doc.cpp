@@ -1,10 +1,13 @@
-// devices/REGISTERS.md is the users' copy of the register map in devices/registers.h: every row
-// of its holding and input tables must name a register of the code at the same addresses with the
-// same type, and every register of the code must have its row, so the document cannot drift.
-#include "devices/registers.h"
+// devices/REGISTERS.md is the users' copy of the register map the server serves from
+// (devices/register_map.cpp): every row of its holding and input tables must name a row of the map
+// at the same addresses with the same type, and every row of the map must have its row in the
+// document, so the document cannot drift. The map itself must be a map: rows in address order,
+// no two overlapping, each inside its table.
+#include "devices/register_map.h"
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <fstream>
 #include <map>
 #include <regex>
@@ -39,19 +42,11 @@ std::map<std::string, DocumentedRegister> documented(const std::string& heading)
   return rows;
 }
 
-std::string type_name(RegisterType type) {
-  switch (type) {
-    case RegisterType::u16: return "u16";
-    case RegisterType::u32: return "u32";
-    case RegisterType::f32: return "f32";
-  }
-  return "?";
-}
-
-template <class Registers>
-void expect_document_matches(const std::string& heading, const Registers& registers) {
+template <class Row>
+void expect_document_matches(const std::string& heading, std::span<const Row> map) {
   std::map<std::string, DocumentedRegister> rows = documented(heading);
-  for (const Register& reg : registers) {
+  for (const Row& map_row : map) {
+    const Register& reg = map_row.reg;
     const auto row = rows.find(std::string(reg.name));
     if (row == rows.end()) {
       ADD_FAILURE() << "REGISTERS.md, " << heading << ": no row for " << describe(reg);
@@ -64,11 +59,43 @@ void expect_document_matches(const std::string& heading, const Registers& regist
     rows.erase(row);
   }
   for (const auto& [name, doc] : rows)
-    ADD_FAILURE() << "REGISTERS.md:" << doc.line << ": " << name << " is not a register of devices/registers.h";
+    ADD_FAILURE() << "REGISTERS.md:" << doc.line << ": " << name
+                  << " is not a register of the map (devices/register_map.cpp)";
+}
+
+template <class Row>
+void expect_a_map(std::span<const Row> rows, RegisterTable table, int table_size) {
+  ASSERT_FALSE(rows.empty());
+  int next_free = 0;
+  for (const Row& row : rows) {
+    EXPECT_EQ(row.reg.table, table) << describe(row.reg);
+    EXPECT_GE(int(row.reg.address), next_free) << describe(row.reg) << " overlaps or precedes the row before it";
+    next_free = row.reg.address + row.reg.words();
+    EXPECT_LE(next_free, table_size) << describe(row.reg) << " is outside the table's " << table_size << " registers";
+    EXPECT_EQ(find_register(table, row.reg.address), &row.reg) << describe(row.reg);
+    EXPECT_EQ(row.writable(), table == RegisterTable::holding) << describe(row.reg);
+  }
 }
 
 }  // namespace
 
-TEST(RegistersDocument, HoldingTableMatchesTheCode) { expect_document_matches("## Holding registers", holding::all); }
+TEST(RegistersDocument, HoldingTableMatchesTheMap) { expect_document_matches("## Holding registers", holding_rows()); }
 
-TEST(RegistersDocument, InputTableMatchesTheCode) { expect_document_matches("## Input registers", input::all); }
+TEST(RegistersDocument, InputTableMatchesTheMap) { expect_document_matches("## Input registers", input_rows()); }
+
+TEST(RegisterMap, RowsAreInAddressOrderWithoutOverlapInsideTheirTable) {
+  expect_a_map(holding_rows(), RegisterTable::holding, holding::table_size);
+  expect_a_map(input_rows(), RegisterTable::input, input::table_size);
+  EXPECT_EQ(find_register(RegisterTable::holding, 23), nullptr);  // the hole 23-99
+  EXPECT_EQ(find_register(RegisterTable::input, input::table_size), nullptr);
+}
+
+TEST(RegisterMap, TheListNamesEveryRowWithItsTypeAccessAndUnit) {
+  const std::string list = register_list_text();
+  EXPECT_NE(list.find("holding  12-13    rays_per_exposure              u32  read-write  rays\n"), std::string::npos)
+      << list;
+  EXPECT_NE(list.find("input    14-15    brdf                           f32  read-only   1/sr\n"), std::string::npos)
+      << list;
+  const auto lines = std::count(list.begin(), list.end(), '\n');
+  EXPECT_EQ(lines, 1 + std::ssize(holding_rows()) + std::ssize(input_rows())) << list;
+}

@@ -1,6 +1,8 @@
 // `gonio serve` as users run it: a child process on a free port, driven over Modbus TCP, stopped
 // cleanly by SIGTERM and SIGINT; a bad profile is a usage error naming file:line and key.
+#include "common/run_gonio.h"
 #include "devices/modbus_client.h"
+#include "devices/register_map.h"
 
 #include <gtest/gtest.h>
 
@@ -124,4 +126,10 @@ TEST(GonioServe, BadProfileIsAUsageError) {
   EXPECT_EQ(serve.exit_status(5s), 2) << serve.log;
   EXPECT_NE(serve.log.find(path.string() + ":24: modbus.prot: unknown key"), std::string::npos) << serve.log;
   std::filesystem::remove(path);
+}
+
+TEST(GonioServe, ListRegistersPrintsTheMap) {
+  const auto run = gonio::testing::run_gonio("serve --list-registers", gonio::testing::Captured::Stdout);
+  EXPECT_EQ(run.exit_code, 0) << run.output;
+  EXPECT_EQ(run.output, register_list_text());
 }
