@@ -1,111 +1,22 @@
-// make_microsurface: the SPEC parser and the factory of every sample kind.
+// The registry of sample kinds, one row per kind, and make_microsurface, which reads a SPEC with
+// its kind's row. A new kind is its geometry (a file of its own) and one row here.
 #include "geometry/microsurface.h"
 
 #include "core/conventions.h"
 #include "geometry/gaussian_heightfield.h"
 #include "geometry/mesh_io.h"
 #include "geometry/pyramids.h"
+#include "geometry/spec_reader.h"
 #include "geometry/vcavity.h"
 #include "geometry/vgroove.h"
 
-#include <charconv>
 #include <cmath>
-#include <map>
 #include <set>
 #include <stdexcept>
 #include <vector>
 
 namespace gonio::geometry {
 namespace {
-
-// The key=value list of one SPEC, read key by key; every error names the SPEC and the key.
-class SpecReader {
- public:
-  SpecReader(std::string spec, const std::string& kind, const std::vector<std::string>& entries,
-             std::set<std::string> allowed_keys)
-      : spec_(std::move(spec)), kind_(kind), allowed_(std::move(allowed_keys)) {
-    for (const std::string& entry : entries) {
-      const auto equals = entry.find('=');
-      if (equals == std::string::npos || equals == 0)
-        fail("'" + entry + "' is not of the form key=value");
-      const std::string key = entry.substr(0, equals);
-      if (!allowed_.count(key)) {
-        std::string list;
-        for (const auto& allowed : allowed_) list += (list.empty() ? "" : ", ") + allowed;
-        fail("unknown key '" + key + "' (" + kind_ + " takes " + (list.empty() ? "no keys" : list) + ")");
-      }
-      if (!values_.emplace(key, entry.substr(equals + 1)).second) fail_key(key, "given twice");
-    }
-  }
-
-  bool has(const std::string& key) const { return values_.count(key) != 0; }
-
-  const std::string& text(const std::string& key) const {
-    const auto it = values_.find(key);
-    if (it == values_.end()) fail_key(key, "missing (required for " + kind_ + ")");
-    return it->second;
-  }
-
-  double number(const std::string& key) const {
-    const std::string& value = text(key);
-    double result = 0.0;
-    const auto [end, error] = std::from_chars(value.data(), value.data() + value.size(), result);
-    if (error != std::errc() || end != value.data() + value.size() || !std::isfinite(result))
-      fail_key(key, "'" + value + "' is not a number");
-    return result;
-  }
-  double number(const std::string& key, double fallback) const { return has(key) ? number(key) : fallback; }
-
-  // A number in the open interval (lo, hi), or the closed one.
-  double number_in(const std::string& key, double lo, double hi, bool closed) const {
-    const double value = number(key);
-    const bool inside = closed ? (value >= lo && value <= hi) : (value > lo && value < hi);
-    if (!inside)
-      fail_key(key, text(key) + " is outside " + (closed ? "[" : "(") + format(lo) + ", " + format(hi) +
-                        (closed ? "]" : ")"));
-    return value;
-  }
-
-  unsigned long long integer(const std::string& key, unsigned long long fallback, unsigned long long lo,
-                             unsigned long long hi) const {
-    if (!has(key)) return fallback;
-    const std::string& value = text(key);
-    unsigned long long result = 0;
-    const auto [end, error] = std::from_chars(value.data(), value.data() + value.size(), result);
-    if (error != std::errc() || end != value.data() + value.size())
-      fail_key(key, "'" + value + "' is not a non-negative integer");
-    if (result < lo || result > hi)
-      fail_key(key, value + " is outside [" + std::to_string(lo) + ", " + std::to_string(hi) + "]");
-    return result;
-  }
-
-  bool flag(const std::string& key) const {
-    if (!has(key)) return false;
-    const std::string& value = text(key);
-    if (value == "1" || value == "true") return true;
-    if (value == "0" || value == "false") return false;
-    fail_key(key, "'" + value + "' is not 0 or 1");
-  }
-
-  [[noreturn]] void fail(const std::string& what) const {
-    throw std::invalid_argument("sample '" + spec_ + "': " + what);
-  }
-  [[noreturn]] void fail_key(const std::string& key, const std::string& what) const {
-    fail("key '" + key + "': " + what);
-  }
-
- private:
-  static std::string format(double value) {
-    std::string text = std::to_string(value);
-    text.erase(text.find_last_not_of('0') + 1);
-    if (text.back() == '.') text.pop_back();
-    return text;
-  }
-
-  std::string spec_, kind_;
-  std::set<std::string> allowed_;
-  std::map<std::string, std::string> values_;
-};
 
 std::vector<std::string> split(const std::string& text, char separator) {
   std::vector<std::string> parts;
@@ -145,92 +56,166 @@ double facet_angle_rad(const SpecReader& reader) {
   return radians_from_degrees(reader.number_in("angle", 0.0, 90.0, false));
 }
 
-}  // namespace
-
-const std::vector<std::string>& microsurface_kinds() {
-  static const std::vector<std::string> kinds = {"flat",     "lambertian", "vgroove",  "vcavity",
-                                                 "pyramids", "crossed",    "gaussian", "mesh"};
-  return kinds;
+TriMesh flat_tile() {
+  return make_height_grid({0.0, 1.0}, {0.0, 1.0}, [](std::size_t, std::size_t) { return 0.0; });
 }
 
-bool is_anisotropic_kind(const std::string& kind) { return kind == "vgroove" || kind == "pyramids" || kind == "crossed"; }
+void make_flat(const SpecReader&, const std::string&, Microsurface& surface) {
+  surface.kind = Microsurface::Kind::Flat;
+  set_tile(surface, flat_tile(), true);
+}
+
+void make_lambertian(const SpecReader& reader, const std::string&, Microsurface& surface) {
+  surface.kind = Microsurface::Kind::Lambertian;
+  surface.lambertian_albedo = reader.number_in("albedo", 0.0, 1.0, true);
+  set_tile(surface, flat_tile(), true);
+}
+
+void make_vgroove(const SpecReader& reader, const std::string&, Microsurface& surface) {
+  surface.azimuth_rotation_rad = radians_from_degrees(reader.number("axis", 90.0) - 90.0);
+  if (reader.has("angle") && reader.has("distribution"))
+    reader.fail_key("angle", "cannot be combined with 'distribution' (one facet angle, or facet angles drawn from D)");
+  if (reader.has("distribution")) {
+    surface.distribution = distribution_from(reader);
+    const auto grooves = reader.integer("grooves", 1024, 1, 1u << 20);
+    const auto seed = static_cast<std::uint32_t>(reader.integer("seed", 1, 0, 0xffffffffu));
+    const std::vector<double> angles = sample_groove_facet_angles(*surface.distribution, grooves, seed);
+    set_tile(surface, make_vgroove_grating_tile(angles, static_cast<double>(grooves)), true);
+  } else {
+    if (reader.has("grooves") || reader.has("seed"))
+      reader.fail_key(reader.has("grooves") ? "grooves" : "seed", "only applies with 'distribution'");
+    if (!reader.has("angle")) reader.fail_key("angle", "missing (vgroove needs 'angle' or 'distribution')");
+    set_tile(surface, make_symmetric_vgroove_tile(facet_angle_rad(reader)), true);
+  }
+}
+
+void make_vcavity(const SpecReader& reader, const std::string&, Microsurface& surface) {
+  surface.kind = Microsurface::Kind::VCavity;
+  surface.distribution = distribution_from(reader);
+  set_tile(surface, canonical_vcavity_tile(), true);
+}
+
+void make_pyramids(const SpecReader& reader, const std::string&, Microsurface& surface) {
+  set_tile(surface, make_pyramid_tile(facet_angle_rad(reader), reader.flag("inverted")), true);
+}
+
+void make_crossed(const SpecReader& reader, const std::string&, Microsurface& surface) {
+  set_tile(surface, make_crossed_vgroove_tile(facet_angle_rad(reader)), true);
+}
+
+void make_gaussian(const SpecReader& reader, const std::string&, Microsurface& surface) {
+  GaussianHeightfieldParameters parameters;
+  parameters.rms_slope = reader.number("slope");
+  if (!(parameters.rms_slope > 0.0)) reader.fail_key("slope", reader.text("slope") + " must be > 0");
+  parameters.cells = reader.integer("size", parameters.cells, 8, 4096);
+  parameters.seed = static_cast<std::uint32_t>(reader.integer("seed", parameters.seed, 0, 0xffffffffu));
+  parameters.correlation_length =
+      reader.has("correlation")
+          ? reader.number_in("correlation", 2.0, static_cast<double>(parameters.cells) / 2, true)
+          : std::min(parameters.correlation_length, static_cast<double>(parameters.cells) / 2);
+  set_tile(surface, make_gaussian_heightfield(parameters), true);
+}
+
+void make_mesh(const SpecReader& reader, const std::string& path, Microsurface& surface) {
+  MeshRequirements requirements;
+  requirements.periodic = reader.flag("periodic");
+  requirements.heightfield = reader.has("heightfield") ? reader.flag("heightfield") : true;
+  TriMesh mesh = read_mesh_file(path);
+  validate_mesh(mesh, path, requirements);
+  set_tile(surface, std::move(mesh), requirements.periodic);
+  surface.heightfield = false;  // an imported mesh's validation is an area check that a small fold can pass
+}
+
+const SpecKey kFacetAngle{"angle", "facet angle from z, degrees in (0, 90)"};
+const SpecKey kAlpha{"alpha", "roughness of the distribution, > 0"};
+
+std::vector<MicrosurfaceKind> build_registry() {
+  return {
+      {"flat", "flat", "a perfectly flat facet (one square tile)", "flat", {}, false, true, false, make_flat},
+      {"lambertian", "lambertian:albedo=R", "ideal diffuse reference (flat, diffuse bounce)", "lambertian:albedo=0.8",
+       {{"albedo", "diffuse reflectance in [0, 1]"}}, false, false, false, make_lambertian},
+      {"vgroove", "vgroove:angle=DEG[,axis=DEG], vgroove:distribution=NAME,alpha=A[,grooves=N][,seed=S][,axis=DEG]",
+       "1D V-groove grating: symmetric grooves of one facet angle, or facet normals drawn from D",
+       "vgroove:distribution=beckmann,alpha=0.2,grooves=16,seed=2,axis=30",
+       {kFacetAngle,
+        {"axis", "groove azimuth from +x, degrees (default 90)"},
+        {"distribution", "facet-normal distribution D: beckmann, ggx or gaussian (instead of angle)"},
+        kAlpha,
+        {"grooves", "grooves N in the N x N tile, [1, 1048576] (default 1024; with distribution)"},
+        {"seed", "seed of the facet angles, [0, 4294967295] (default 1; with distribution)"}},
+       true, true, false, make_vgroove},
+      {"vcavity", "vcavity:distribution=beckmann|ggx,alpha=A", "Heitz's V-cavity ensemble (one groove per ray)",
+       "vcavity:distribution=beckmann,alpha=0.5",
+       {{"distribution", "facet-normal distribution D: beckmann or ggx"}, kAlpha}, false, false, false, make_vcavity},
+      {"pyramids", "pyramids:angle=DEG[,inverted=1]", "2D periodic (inverted) pyramid array", "pyramids:angle=30",
+       {kFacetAngle, {"inverted", "1: inverted pyramids, pits below z = 0 (default 0)"}}, true, true, false,
+       make_pyramids},
+      {"crossed", "crossed:angle=DEG", "crossed V-grooves", "crossed:angle=30", {kFacetAngle}, true, true, false,
+       make_crossed},
+      {"gaussian", "gaussian:slope=S[,size=N][,seed=K][,correlation=L]",
+       "periodic random Gaussian heightfield, RMS slope S", "gaussian:slope=0.3,size=32,seed=4,correlation=4",
+       {{"slope", "RMS slope, > 0"},
+        {"size", "cells N per tile side (tile N x N), [8, 4096] (default 128)"},
+        {"seed", "seed of the field, [0, 4294967295] (default 1)"},
+        {"correlation", "correlation length in cells, [2, N/2] (default 8)"}},
+       false, true, false, make_gaussian},
+      {"mesh", "mesh:PATH[,periodic=1][,heightfield=0]", "imported OBJ/PLY/STL/OFF mesh (PATH without ',')",
+       "mesh:PATH,periodic=1",
+       {{"periodic", "1: the mesh must be one tile of a periodic surface (default 0)"},
+        {"heightfield", "0: overhangs allowed (default 1: every face faces up)"}},
+       false, true, true, make_mesh},
+  };
+}
+
+}  // namespace
+
+const std::vector<MicrosurfaceKind>& microsurface_registry() {
+  static const std::vector<MicrosurfaceKind> registry = build_registry();
+  return registry;
+}
+
+const MicrosurfaceKind* find_microsurface_kind(const std::string& name) {
+  for (const MicrosurfaceKind& kind : microsurface_registry())
+    if (kind.name == name) return &kind;
+  return nullptr;
+}
+
+std::string microsurface_kind_names() {
+  std::string names;
+  for (const MicrosurfaceKind& kind : microsurface_registry()) names += (names.empty() ? "" : ", ") + kind.name;
+  return names;
+}
+
+std::string microsurface_usage(bool only_with_mesh) {
+  std::string usage;
+  for (const MicrosurfaceKind& kind : microsurface_registry())
+    if (kind.has_mesh || !only_with_mesh) usage += (usage.empty() ? "" : ", ") + kind.usage;
+  return usage;
+}
 
 Microsurface make_microsurface(const std::string& spec) {
-  Microsurface surface;
-  surface.spec = spec;
   const auto colon = spec.find(':');
-  const std::string kind = spec.substr(0, colon);
+  const std::string name = spec.substr(0, colon);
   const std::string rest = colon == std::string::npos ? std::string() : spec.substr(colon + 1);
   std::vector<std::string> entries = rest.empty() ? std::vector<std::string>{} : split(rest, ',');
-
-  if (kind == "flat") {
-    SpecReader reader(spec, kind, entries, {});
-    surface.kind = Microsurface::Kind::Flat;
-    set_tile(surface, make_height_grid({0.0, 1.0}, {0.0, 1.0}, [](std::size_t, std::size_t) { return 0.0; }), true);
-  } else if (kind == "lambertian") {
-    SpecReader reader(spec, kind, entries, {"albedo"});
-    surface.kind = Microsurface::Kind::Lambertian;
-    surface.lambertian_albedo = reader.number_in("albedo", 0.0, 1.0, true);
-    set_tile(surface, make_height_grid({0.0, 1.0}, {0.0, 1.0}, [](std::size_t, std::size_t) { return 0.0; }), true);
-  } else if (kind == "vgroove") {
-    SpecReader reader(spec, kind, entries, {"angle", "axis", "distribution", "alpha", "grooves", "seed"});
-    surface.kind = Microsurface::Kind::Mesh;
-    surface.azimuth_rotation_rad = radians_from_degrees(reader.number("axis", 90.0) - 90.0);
-    if (reader.has("angle") && reader.has("distribution"))
-      reader.fail_key("angle", "cannot be combined with 'distribution' (one facet angle, or facet angles drawn from D)");
-    if (reader.has("distribution")) {
-      surface.distribution = distribution_from(reader);
-      const auto grooves = reader.integer("grooves", 1024, 1, 1u << 20);
-      const auto seed = static_cast<std::uint32_t>(reader.integer("seed", 1, 0, 0xffffffffu));
-      const std::vector<double> angles = sample_groove_facet_angles(*surface.distribution, grooves, seed);
-      set_tile(surface, make_vgroove_grating_tile(angles, static_cast<double>(grooves)), true);
-    } else {
-      if (reader.has("grooves") || reader.has("seed"))
-        reader.fail_key(reader.has("grooves") ? "grooves" : "seed", "only applies with 'distribution'");
-      if (!reader.has("angle")) reader.fail_key("angle", "missing (vgroove needs 'angle' or 'distribution')");
-      set_tile(surface, make_symmetric_vgroove_tile(facet_angle_rad(reader)), true);
-    }
-  } else if (kind == "vcavity") {
-    SpecReader reader(spec, kind, entries, {"distribution", "alpha"});
-    surface.kind = Microsurface::Kind::VCavity;
-    surface.distribution = distribution_from(reader);
-    set_tile(surface, canonical_vcavity_tile(), true);
-  } else if (kind == "pyramids") {
-    SpecReader reader(spec, kind, entries, {"angle", "inverted"});
-    set_tile(surface, make_pyramid_tile(facet_angle_rad(reader), reader.flag("inverted")), true);
-  } else if (kind == "crossed") {
-    SpecReader reader(spec, kind, entries, {"angle"});
-    set_tile(surface, make_crossed_vgroove_tile(facet_angle_rad(reader)), true);
-  } else if (kind == "gaussian") {
-    SpecReader reader(spec, kind, entries, {"slope", "size", "seed", "correlation"});
-    GaussianHeightfieldParameters parameters;
-    parameters.rms_slope = reader.number("slope");
-    if (!(parameters.rms_slope > 0.0)) reader.fail_key("slope", reader.text("slope") + " must be > 0");
-    parameters.cells = reader.integer("size", parameters.cells, 8, 4096);
-    parameters.seed = static_cast<std::uint32_t>(reader.integer("seed", parameters.seed, 0, 0xffffffffu));
-    parameters.correlation_length =
-        reader.has("correlation")
-            ? reader.number_in("correlation", 2.0, static_cast<double>(parameters.cells) / 2, true)
-            : std::min(parameters.correlation_length, static_cast<double>(parameters.cells) / 2);
-    set_tile(surface, make_gaussian_heightfield(parameters), true);
-  } else if (kind == "mesh") {
+  const MicrosurfaceKind* kind = find_microsurface_kind(name);
+  if (!kind)
+    throw std::invalid_argument("sample '" + spec + "': unknown kind '" + name + "' (expected one of " +
+                                microsurface_kind_names() + ")");
+  std::string path;
+  if (kind->path_first) {
     if (entries.empty() || entries.front().empty())
-      throw std::invalid_argument("sample '" + spec + "': mesh needs a path (mesh:PATH)");
-    const std::string path = entries.front();
+      throw std::invalid_argument("sample '" + spec + "': " + name + " needs a path (" + name + ":PATH)");
+    path = entries.front();
     entries.erase(entries.begin());
-    SpecReader reader(spec, kind, entries, {"periodic", "heightfield"});
-    MeshRequirements requirements;
-    requirements.periodic = reader.flag("periodic");
-    requirements.heightfield = reader.has("heightfield") ? reader.flag("heightfield") : true;
-    TriMesh mesh = read_mesh_file(path);
-    validate_mesh(mesh, path, requirements);
-    set_tile(surface, std::move(mesh), requirements.periodic);
-  } else {
-    std::string expected;
-    for (const std::string& name : microsurface_kinds()) expected += (expected.empty() ? "" : ", ") + name;
-    throw std::invalid_argument("sample '" + spec + "': unknown kind '" + kind + "' (expected one of " + expected + ")");
   }
-  surface.heightfield = kind != "mesh";
+  std::set<std::string> keys;
+  for (const SpecKey& key : kind->keys) keys.insert(key.name);
+  const SpecReader reader(spec, name, entries, std::move(keys));
+  Microsurface surface;
+  surface.spec = spec;
+  surface.heightfield = true;  // by construction for the generated kinds
+  kind->make(reader, path, surface);
   return surface;
 }
 

@@ -1,19 +1,11 @@
 #pragma once
 // A sample as the tracer sees it: what kind of surface, and its mesh when it has one.
 //
-// SPEC strings (the `--sample` argument of gonio trace/measure/mesh, and campaign files):
-//   flat                                   a perfectly flat facet (one square tile)
-//   lambertian:albedo=R                    ideal diffuse reference (flat, diffuse bounce)
-//   vgroove:angle=DEG[,axis=DEG]           symmetric 1D V-groove grating, facet angle DEG
-//   vgroove:distribution=NAME,alpha=A[,grooves=N][,seed=S][,axis=DEG]
-//                                          1D grating whose facet normals follow D (beckmann|ggx|gaussian)
-//   vcavity:distribution=beckmann|ggx,alpha=A   Heitz's V-cavity ensemble (one groove per ray)
-//   pyramids:angle=DEG[,inverted=1]        2D periodic (inverted) pyramid array
-//   crossed:angle=DEG                      crossed V-grooves
-//   gaussian:slope=S[,size=N][,seed=K]     periodic random Gaussian heightfield, RMS slope S
-//   mesh:PATH[,periodic=1]                 imported OBJ/PLY/STL/OFF mesh
-// axis = azimuth (degrees from +x) of the groove direction; default 90 (grooves run along y, so
-// the plane φ = 0 cuts them at right angles).
+// SPEC strings (the `--sample` argument of gonio trace/measure/mesh, and campaign files) are
+// KIND[:key=value,...]: "vgroove:angle=45,axis=30". The kinds, their keys with meaning and range,
+// and an example of each are the rows of microsurface_registry() (microsurface.cpp), listed in
+// geometry/README.md. axis = azimuth (degrees from +x) of the groove direction; default 90
+// (grooves run along y, so the plane φ = 0 cuts them at right angles).
 //
 // Details (geometry/*.h document each surface):
 //   angle ∈ (0, 90) degrees, the angle between a facet normal and z (pyramids, crossed: each
@@ -37,6 +29,7 @@
 
 #include <memory>
 #include <string>
+#include <vector>
 
 namespace gonio::geometry {
 
@@ -68,11 +61,38 @@ struct Microsurface {
   std::shared_ptr<const optics::MicrofacetDistribution> distribution;  // VCavity, distributed grooves
 };
 
-// The kinds a SPEC can name (its text before ':'), and of those, the ones whose BRDF depends on the
-// azimuth of the light and not only on φo − φi: gratings and pyramid arrays (a V-cavity ensemble,
-// a Gaussian heightfield, flat and Lambertian samples are isotropic; a mesh is what it is).
-const std::vector<std::string>& microsurface_kinds();
-bool is_anisotropic_kind(const std::string& kind);
+class SpecReader;
+
+// One key of a kind's SPEC.
+struct SpecKey {
+  std::string name;
+  std::string meaning;  // with its unit, range and default: "facet angle from z, degrees in (0, 90)"
+};
+
+// One kind of sample: a row of the registry.
+struct MicrosurfaceKind {
+  std::string name;     // the SPEC's text before ':'
+  std::string usage;    // its SPEC forms, for help texts: "pyramids:angle=DEG[,inverted=1]"
+  std::string summary;  // what the sample is
+  std::string example;  // a SPEC that parses and builds (MicrosurfaceRegistry test); mesh: PATH stands for a file
+  std::vector<SpecKey> keys;
+  // Its BRDF depends on the azimuth of the light and not only on φo − φi (gratings and pyramid
+  // arrays; a MERL table cannot hold it). A mesh is what it is and counts as isotropic.
+  bool anisotropic = false;
+  bool has_mesh = true;     // `gonio mesh` can write it (a V-cavity ensemble and lambertian cannot)
+  bool path_first = false;  // KIND:PATH[,key=value...]: the first entry is a file path, not a key
+  // Builds the sample from the SPEC's keys (and `path`, for path_first kinds) into `surface`.
+  void (*make)(const SpecReader& reader, const std::string& path, Microsurface& surface) = nullptr;
+};
+
+// Every kind, in a fixed order: flat, lambertian, vgroove, vcavity, pyramids, crossed, gaussian, mesh.
+const std::vector<MicrosurfaceKind>& microsurface_registry();
+// The kind called `name`, or nullptr.
+const MicrosurfaceKind* find_microsurface_kind(const std::string& name);
+// "flat, lambertian, ..." for messages.
+std::string microsurface_kind_names();
+// The usage forms of the kinds, joined by ", " (all kinds, or only those with a mesh).
+std::string microsurface_usage(bool only_with_mesh = false);
 
 // Parses SPEC and builds the sample. Throws std::invalid_argument naming the SPEC and the
 // offending key or value (unknown kind, unknown key, missing key, value out of range).

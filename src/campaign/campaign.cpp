@@ -200,10 +200,10 @@ Sample read_sample(const Reader& reader, const toml::table& root) {
   sample.spec = reader.string(spec_node, "spec");
   sample.spec_line = static_cast<int>(spec_node.source().begin.line);
   const std::string kind = sample.spec.substr(0, sample.spec.find(':'));
-  const auto& kinds = geometry::microsurface_kinds();  // the full SPEC is checked by the tracer
-  if (std::find(kinds.begin(), kinds.end(), kind) == kinds.end())
-    reader.fail(spec_node, fmt::format("unknown sample kind '{}' in spec '{}' (see geometry/microsurface.h)", kind,
-                                       sample.spec));
+  if (!geometry::find_microsurface_kind(kind))  // the full SPEC is checked by the tracer
+    reader.fail(spec_node, fmt::format("unknown sample kind '{}' in spec '{}' (expected one of {}; see "
+                                       "geometry/README.md)",
+                                       kind, sample.spec, geometry::microsurface_kind_names()));
   if (kind == "mesh") {
     // mesh:PATH[,options]: PATH relative to the campaign file, made absolute so the run record
     // names the file that was traced.
@@ -250,6 +250,14 @@ InstrumentProfile read_instrument(const Reader& reader, const toml::table& root)
   set("time_scale", profile.time_scale, {0.0, kInfinity, false, false});
   set("guard_angle_deg", profile.guard_angle_deg, {0.0, 90.0, false, true});
   return profile;
+}
+
+// "flat, lambertian, vcavity, gaussian": the generated kinds a MERL table can hold.
+std::string isotropic_kind_names() {
+  std::string names;
+  for (const geometry::MicrosurfaceKind& kind : geometry::microsurface_registry())
+    if (!kind.anisotropic && !kind.path_first) names += (names.empty() ? "" : ", ") + kind.name;
+  return names;
 }
 
 const std::set<std::string> kLightKeys{"theta_i", "phi_i", "sample_rotation", "wavelength_nm"};
@@ -390,11 +398,11 @@ Scan read_scan(const Reader& reader, const toml::node& node, std::size_t number,
   } else if (scan.type == "merl") {
     reader.check_keys(table, with_light({"theta_o_bins", "phi_o_bins"}), where);
     const std::string kind = sample.spec.substr(0, sample.spec.find(':'));
-    if (geometry::is_anisotropic_kind(kind))
+    if (geometry::find_microsurface_kind(kind)->anisotropic)  // read_sample refused unknown kinds
       reader.fail(type_node, fmt::format("a merl scan needs an isotropic sample, and '{}' (the sample spec at line {}) "
                                          "reflects according to the light's azimuth; a MERL table depends on φo − φi "
-                                         "only (use vcavity, gaussian, flat or lambertian)",
-                                         kind, sample.spec_line));
+                                         "only (use {})",
+                                         kind, sample.spec_line, isotropic_kind_names()));
     MerlScan s;
     s.light = read_light(reader, table, line, sample, where);
     const toml::node* theta_bins = table.get("theta_o_bins");

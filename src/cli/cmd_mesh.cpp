@@ -15,6 +15,17 @@ struct MeshOptions {
   bool json = false;
 };
 
+// "lambertian and vcavity": the kinds gonio mesh refuses.
+std::string kinds_without_mesh() {
+  std::vector<std::string> names;
+  for (const geometry::MicrosurfaceKind& kind : geometry::microsurface_registry())
+    if (!kind.has_mesh) names.push_back(kind.name);
+  std::string text;
+  for (std::size_t i = 0; i < names.size(); ++i)
+    text += (i == 0 ? "" : i + 1 == names.size() ? " and " : ", ") + names[i];
+  return text;
+}
+
 int write_sample_mesh(const MeshOptions& options) {
   try {
     geometry::mesh_format_of(options.out);
@@ -67,9 +78,8 @@ CommandRegistration registration{
     [](CLI::App& sub) -> Action {
       auto options = std::make_shared<MeshOptions>();
       sub.add_option("--sample", options->sample,
-                     "Sample SPEC: flat, vgroove:angle=DEG[,axis=DEG], vgroove:distribution=NAME,alpha=A[,grooves=N][,seed=S], "
-                     "pyramids:angle=DEG[,inverted=1], crossed:angle=DEG, gaussian:slope=S[,size=N][,seed=K], "
-                     "mesh:PATH[,periodic=1] (vcavity and lambertian have no mesh)")
+                     "Sample SPEC: " + geometry::microsurface_usage(true) + " (" + kinds_without_mesh() +
+                         " have no mesh; geometry/README.md)")
           ->required();
       sub.add_option("--out", options->out, "Output file; the format follows the extension (.obj .ply .stl .off)")
           ->required();

@@ -6,7 +6,9 @@
 namespace gonio::cli {
 
 void add_sample_options(CLI::App& sub, SampleArguments& arguments) {
-  sub.add_option("--sample", arguments.sample, "Sample SPEC, e.g. vgroove:angle=45 (see geometry/microsurface.h)")
+  sub.add_option("--sample", arguments.sample,
+                 "Sample SPEC, e.g. vgroove:angle=45; kinds: " + geometry::microsurface_kind_names() +
+                     " (geometry/README.md)")
       ->required();
   sub.add_option("--material", arguments.material, "Material table name (configs/materials), e.g. Au");
   sub.add_option("--wavelength", arguments.wavelengths_nm, "Wavelength(s) in nm for --material (repeatable)")

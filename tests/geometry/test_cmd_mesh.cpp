@@ -1,5 +1,6 @@
 // gonio mesh: writes a generated sample's tile, reports it, and refuses samples without a mesh.
 #include "geometry/mesh_io.h"
+#include "geometry/microsurface.h"
 
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
@@ -67,6 +68,15 @@ TEST_F(CmdMesh, RefusesSamplesWithoutAMeshAndBadArguments) {
   EXPECT_EQ(run.exit_code, 2);
   EXPECT_THAT(run.output, HasSubstr("unknown extension '.dae'"));
   EXPECT_FALSE(std::filesystem::exists(path("a.obj")));
+}
+
+// The help lists the SPEC forms of every kind with a mesh, from the registry, and names the others.
+TEST(CmdMeshHelp, ListsEveryKindOfTheRegistry) {
+  const GonioRun run = run_gonio("mesh --help");
+  EXPECT_EQ(run.exit_code, 0) << run.output;
+  for (const MicrosurfaceKind& kind : microsurface_registry())
+    EXPECT_THAT(run.output, HasSubstr(kind.has_mesh ? kind.usage : kind.name)) << kind.name;
+  EXPECT_THAT(run.output, HasSubstr("lambertian and vcavity have no mesh"));
 }
 
 }  // namespace

@@ -1,4 +1,6 @@
-// make_microsurface: every SPEC form, and errors that name the SPEC and the key.
+// make_microsurface: every SPEC form, and errors that name the SPEC and the key; the registry of
+// kinds: every row's example builds, every row's keys are the keys its kind takes.
+#include "common/scratch_files.h"
 #include "core/conventions.h"
 #include "geometry/mesh_io.h"
 #include "geometry/microsurface.h"
@@ -103,6 +105,54 @@ TEST(MicrosurfaceSpec, ErrorsNameTheSpecAndTheKey) {
   for (const Case& c : cases)
     EXPECT_THAT(spec_error(c.spec), AllOf(HasSubstr("sample '" + c.spec + "'"), HasSubstr(c.key), HasSubstr(c.fault)))
         << c.spec;
+}
+
+// A documented example with PATH replaced by a real file: one tile of `flat`, written as OBJ.
+std::string runnable_example(const MicrosurfaceKind& kind) {
+  std::string spec = kind.example;
+  const auto path = spec.find("PATH");
+  if (path == std::string::npos) return spec;
+  const std::filesystem::path file = gonio::testing::fresh_directory("microsurface_registry") / "tile.obj";
+  write_mesh_file(make_microsurface("flat").mesh, file.string());
+  return spec.replace(path, 4, file.string());
+}
+
+TEST(MicrosurfaceRegistry, EveryKindParsesItsExampleAndBuildsAMesh) {
+  ASSERT_EQ(microsurface_kind_names(), "flat, lambertian, vgroove, vcavity, pyramids, crossed, gaussian, mesh");
+  for (const MicrosurfaceKind& kind : microsurface_registry()) {
+    EXPECT_EQ(kind.example.substr(0, kind.name.size()), kind.name);
+    EXPECT_EQ(kind.usage.substr(0, kind.name.size()), kind.name);
+    EXPECT_FALSE(kind.summary.empty()) << kind.name;
+    const std::string spec = runnable_example(kind);
+    const Microsurface surface = make_microsurface(spec);
+    EXPECT_EQ(surface.spec, spec);
+    EXPECT_GT(surface.mesh.n_faces(), 0u) << spec;
+    EXPECT_GT(surface.tile_size.x * surface.tile_size.y, 0.0) << spec;
+    for (const SpecKey& key : kind.keys) {
+      EXPECT_FALSE(key.meaning.empty()) << kind.name << " key " << key.name;
+      EXPECT_NE(kind.usage.find(key.name + "="), std::string::npos) << kind.name << " usage lacks " << key.name;
+    }
+  }
+}
+
+TEST(MicrosurfaceRegistry, UnknownKeysAreRefusedNamingTheKeyAndTheKind) {
+  for (const MicrosurfaceKind& kind : microsurface_registry()) {
+    const std::string spec = runnable_example(kind) + (kind.example.find(':') == std::string::npos ? ":" : ",") +
+                             "wobble=1";
+    std::string keys;
+    for (const SpecKey& key : kind.keys) keys += key.name + " ";
+    EXPECT_THAT(spec_error(spec), AllOf(HasSubstr("unknown key 'wobble'"), HasSubstr("(" + kind.name + " takes ")))
+        << spec << " (keys " << keys << ")";
+  }
+}
+
+TEST(MicrosurfaceRegistry, AnisotropicKindsAreTheGratingsAndPyramidArrays) {
+  std::string anisotropic;
+  for (const MicrosurfaceKind& kind : microsurface_registry())
+    if (kind.anisotropic) anisotropic += kind.name + " ";
+  EXPECT_EQ(anisotropic, "vgroove pyramids crossed ");
+  EXPECT_EQ(find_microsurface_kind("sponge"), nullptr);
+  EXPECT_EQ(microsurface_usage(true).find("vcavity"), std::string::npos);
 }
 
 }  // namespace
