@@ -343,6 +343,148 @@ ListScan read_list(const Reader& reader, const toml::table& table, int line, con
   return list;
 }
 
+// What a scan type's read function is given: the [[scan]] table and where it is, for messages.
+struct ScanInput {
+  const Reader& reader;
+  const toml::table& table;
+  const toml::node& node;       // the [[scan]] table's node
+  const toml::node& type_node;  // its `type` value
+  int line;                     // of the [[scan]] header
+  const Sample& sample;
+  const std::string& name;   // the scan's name
+  const std::string& where;  // "[[scan]] 'NAME' (type TYPE)"
+};
+
+ScanDefinition read_grid_scan(const ScanInput& in) {
+  return read_grid(in.reader, in.table, in.line, in.sample, in.where);
+}
+
+ScanDefinition read_list_scan(const ScanInput& in) {
+  return read_list(in.reader, in.table, in.line, in.sample, in.where);
+}
+
+// theta_r_max and theta_r_step, shared by in-plane and hemisphere.
+template <class Scan>
+void read_theta_r(const ScanInput& in, Scan& s) {
+  s.theta_r_max_deg = in.reader.optional_number(in.table, "theta_r_max", kTheta).value_or(s.theta_r_max_deg);
+  s.theta_r_step_deg =
+      in.reader.optional_number(in.table, "theta_r_step", {0.0, 90.0, true, false}).value_or(s.theta_r_step_deg);
+}
+
+ScanDefinition read_in_plane_scan(const ScanInput& in) {
+  InPlaneScan s;
+  s.light = read_light(in.reader, in.table, in.line, in.sample, in.where);
+  read_theta_r(in, s);
+  return s;
+}
+
+ScanDefinition read_hemisphere_scan(const ScanInput& in) {
+  HemisphereScan s;
+  s.light = read_light(in.reader, in.table, in.line, in.sample, in.where);
+  read_theta_r(in, s);
+  s.phi_r_step_deg =
+      in.reader.optional_number(in.table, "phi_r_step", {0.0, 360.0, true, false}).value_or(s.theta_r_step_deg);
+  return s;
+}
+
+ScanDefinition read_retro_scan(const ScanInput& in) {
+  RetroScan s;
+  s.light = read_light(in.reader, in.table, in.line, in.sample, in.where);
+  s.margin_deg = in.reader.optional_number(in.table, "margin", {0.0, 45.0, false, false}).value_or(s.margin_deg);
+  return s;
+}
+
+ScanDefinition read_merl_scan(const ScanInput& in) {
+  const Reader& reader = in.reader;
+  const toml::table& table = in.table;
+  const toml::node& node = in.node;
+  const toml::node& type_node = in.type_node;
+  const Sample& sample = in.sample;
+  const int line = in.line;
+  const std::string& where = in.where;
+  const std::string kind = sample.spec.substr(0, sample.spec.find(':'));
+  if (geometry::find_microsurface_kind(kind)->anisotropic)  // read_sample refused unknown kinds
+    reader.fail(type_node, fmt::format("a merl scan needs an isotropic sample, and '{}' (the sample spec at line {}) "
+                                       "reflects according to the light's azimuth; a MERL table depends on φo − φi "
+                                       "only (use {})",
+                                       kind, sample.spec_line, isotropic_kind_names()));
+  MerlScan s;
+  s.light = read_light(reader, table, line, sample, where);
+  const toml::node* theta_bins = table.get("theta_o_bins");
+  const toml::node* phi_bins = table.get("phi_o_bins");
+  if (theta_bins) s.theta_o_bins = int(reader.integer(*theta_bins, "theta_o_bins", 1, devices::tally::max_theta_bins));
+  if (phi_bins) s.phi_o_bins = int(reader.integer(*phi_bins, "phi_o_bins", 1, devices::tally::max_phi_bins));
+  if (s.theta_o_bins * s.phi_o_bins > devices::tally::max_cells)
+    reader.fail(theta_bins ? *theta_bins
+                : phi_bins ? *phi_bins
+                           : node,
+                fmt::format("theta_o_bins x phi_o_bins = {} x {} = {} cells, more than the instrument's tally "
+                            "block holds ({})",
+                            s.theta_o_bins, s.phi_o_bins, s.theta_o_bins * s.phi_o_bins, devices::tally::max_cells));
+  const auto single_value = [&](const char* key, const std::vector<double>& values, bool zero) {
+    if (values.size() == 1 && (!zero || values.front() == 0.0)) return;
+    reader.fail(*table.get(key), fmt::format("'{}' of a merl scan must be {}: the MERL table is built with the light "
+                                             "at phi = 0, one tally per theta_i",
+                                             key, zero ? "0" : "a single value"));
+  };
+  if (table.get("phi_i")) single_value("phi_i", s.light.phi_i_deg, true);
+  if (table.get("sample_rotation")) single_value("sample_rotation", s.light.sample_rotation_deg, false);
+  std::vector<double> sorted = s.light.theta_i_deg;
+  std::sort(sorted.begin(), sorted.end());
+  if (std::adjacent_find(sorted.begin(), sorted.end()) != sorted.end())
+    reader.fail(*table.get("theta_i"), "'theta_i' of a merl scan lists a value twice (one tally per theta_i)");
+  // Wavelengths → channels: where the list was written (the scan's key or the sample's).
+  const toml::node* wavelength_node = table.get("wavelength_nm");
+  const int wavelength_line = wavelength_node ? int(wavelength_node->source().begin.line) : sample.wavelengths_line;
+  std::vector<double> wavelengths = s.light.wavelengths_nm;
+  const bool grey = wavelengths.size() == 1 || sample.material == "none";
+  if (grey) {
+    s.channel_wavelengths_nm = {wavelengths.front(), wavelengths.front(), wavelengths.front()};
+  } else if (wavelengths.size() == 3) {
+    std::sort(wavelengths.begin(), wavelengths.end(), std::greater<>());  // the longest is red
+    if (wavelengths[0] == wavelengths[1] || wavelengths[1] == wavelengths[2])
+      reader.fail(wavelength_line, "a merl scan's three wavelengths (R, G, B) must differ");
+    s.channel_wavelengths_nm = {wavelengths[0], wavelengths[1], wavelengths[2]};
+  } else {
+    reader.fail(wavelength_line,
+                fmt::format("a merl scan needs 3 wavelengths (R, G, B, the longest red) or 1 (grey), got {} ({}); "
+                            "scan '{}' at line {}",
+                            wavelengths.size(), fmt::join(wavelengths, ", "), in.name, line));
+  }
+  return s;
+}
+
+// One row per scan type, in the order of ScanDefinition's alternatives: its name in the file, the
+// keys it takes besides type, name and rays_per_point (with_light: also theta_i, phi_i,
+// sample_rotation, wavelength_nm), and the function that reads it.
+struct ScanTypeEntry {
+  std::string_view name;
+  std::set<std::string> keys;
+  bool with_light;
+  ScanDefinition (*read)(const ScanInput& in);
+};
+
+const ScanTypeEntry kScanTypes[] = {
+    {"grid", {"theta_i", "phi_i", "theta_r", "phi_r", "sample_rotation", "wavelength_nm"}, false, read_grid_scan},
+    {"list", {"points"}, false, read_list_scan},
+    {"in-plane", {"theta_r_max", "theta_r_step"}, true, read_in_plane_scan},
+    {"hemisphere", {"theta_r_max", "theta_r_step", "phi_r_step"}, true, read_hemisphere_scan},
+    {"retro", {"margin"}, true, read_retro_scan},
+    {"merl", {"theta_o_bins", "phi_o_bins"}, true, read_merl_scan},
+};
+static_assert(std::size(kScanTypes) == std::variant_size_v<ScanDefinition>, "one row per ScanDefinition alternative");
+
+// "grid, list, in-plane, hemisphere, retro or merl".
+std::string scan_type_names() {
+  std::string names;
+  for (std::size_t i = 0; i < std::size(kScanTypes); ++i)
+    names += std::string(i == 0                           ? ""
+                         : i + 1 == std::size(kScanTypes) ? " or "
+                                                          : ", ") +
+             std::string(kScanTypes[i].name);
+  return names;
+}
+
 Scan read_scan(const Reader& reader, const toml::node& node, std::size_t number, const Sample& sample,
                std::uint64_t default_rays) {
   const toml::table& table = reader.table(node, "scan");
@@ -350,110 +492,28 @@ Scan read_scan(const Reader& reader, const toml::node& node, std::size_t number,
   Scan scan;
   scan.line = line;
   const toml::node& type_node = reader.required(table, "type", line, "[[scan]]");
-  scan.type = reader.string(type_node, "type");
-  scan.name = fmt::format("{}-{}", scan.type, number);
+  const std::string type = reader.string(type_node, "type");
+  const auto entry = std::find_if(std::begin(kScanTypes), std::end(kScanTypes),
+                                  [&](const ScanTypeEntry& e) { return e.name == type; });
+  if (entry == std::end(kScanTypes))
+    reader.fail(type_node, fmt::format("unknown scan type '{}' (expected {})", type, scan_type_names()));
+  scan.name = fmt::format("{}-{}", type, number);
   if (auto name = table.get("name")) scan.name = reader.string(*name, "name");
   scan.rays_per_point = default_rays;
   if (auto rays = table.get("rays_per_point"))
     scan.rays_per_point = std::uint64_t(reader.integer(*rays, "rays_per_point", 1, 0xFFFFFFFFll));
-  const std::string where = fmt::format("[[scan]] '{}' (type {})", scan.name, scan.type);
-  auto keys = [](std::set<std::string> extra) {
-    extra.insert({"type", "name", "rays_per_point"});
-    return extra;
-  };
-  auto with_light = [&](std::set<std::string> extra) {
-    extra.insert(kLightKeys.begin(), kLightKeys.end());
-    return keys(extra);
-  };
-  if (scan.type == "grid") {
-    reader.check_keys(table, keys({"theta_i", "phi_i", "theta_r", "phi_r", "sample_rotation", "wavelength_nm"}), where);
-    scan.definition = read_grid(reader, table, line, sample, where);
-  } else if (scan.type == "list") {
-    reader.check_keys(table, keys({"points"}), where);
-    scan.definition = read_list(reader, table, line, sample, where);
-  } else if (scan.type == "in-plane") {
-    reader.check_keys(table, with_light({"theta_r_max", "theta_r_step"}), where);
-    InPlaneScan s;
-    s.light = read_light(reader, table, line, sample, where);
-    s.theta_r_max_deg = reader.optional_number(table, "theta_r_max", kTheta).value_or(s.theta_r_max_deg);
-    s.theta_r_step_deg =
-        reader.optional_number(table, "theta_r_step", {0.0, 90.0, true, false}).value_or(s.theta_r_step_deg);
-    scan.definition = s;
-  } else if (scan.type == "hemisphere") {
-    reader.check_keys(table, with_light({"theta_r_max", "theta_r_step", "phi_r_step"}), where);
-    HemisphereScan s;
-    s.light = read_light(reader, table, line, sample, where);
-    s.theta_r_max_deg = reader.optional_number(table, "theta_r_max", kTheta).value_or(s.theta_r_max_deg);
-    s.theta_r_step_deg =
-        reader.optional_number(table, "theta_r_step", {0.0, 90.0, true, false}).value_or(s.theta_r_step_deg);
-    s.phi_r_step_deg =
-        reader.optional_number(table, "phi_r_step", {0.0, 360.0, true, false}).value_or(s.theta_r_step_deg);
-    scan.definition = s;
-  } else if (scan.type == "retro") {
-    reader.check_keys(table, with_light({"margin"}), where);
-    RetroScan s;
-    s.light = read_light(reader, table, line, sample, where);
-    s.margin_deg = reader.optional_number(table, "margin", {0.0, 45.0, false, false}).value_or(s.margin_deg);
-    scan.definition = s;
-  } else if (scan.type == "merl") {
-    reader.check_keys(table, with_light({"theta_o_bins", "phi_o_bins"}), where);
-    const std::string kind = sample.spec.substr(0, sample.spec.find(':'));
-    if (geometry::find_microsurface_kind(kind)->anisotropic)  // read_sample refused unknown kinds
-      reader.fail(type_node, fmt::format("a merl scan needs an isotropic sample, and '{}' (the sample spec at line {}) "
-                                         "reflects according to the light's azimuth; a MERL table depends on φo − φi "
-                                         "only (use {})",
-                                         kind, sample.spec_line, isotropic_kind_names()));
-    MerlScan s;
-    s.light = read_light(reader, table, line, sample, where);
-    const toml::node* theta_bins = table.get("theta_o_bins");
-    const toml::node* phi_bins = table.get("phi_o_bins");
-    if (theta_bins) s.theta_o_bins = int(reader.integer(*theta_bins, "theta_o_bins", 1, devices::tally::max_theta_bins));
-    if (phi_bins) s.phi_o_bins = int(reader.integer(*phi_bins, "phi_o_bins", 1, devices::tally::max_phi_bins));
-    if (s.theta_o_bins * s.phi_o_bins > devices::tally::max_cells)
-      reader.fail(theta_bins ? *theta_bins : phi_bins ? *phi_bins : node,
-                  fmt::format("theta_o_bins x phi_o_bins = {} x {} = {} cells, more than the instrument's tally "
-                              "block holds ({})",
-                              s.theta_o_bins, s.phi_o_bins, s.theta_o_bins * s.phi_o_bins, devices::tally::max_cells));
-    const auto single_value = [&](const char* key, const std::vector<double>& values, bool zero) {
-      if (values.size() == 1 && (!zero || values.front() == 0.0)) return;
-      reader.fail(*table.get(key), fmt::format("'{}' of a merl scan must be {}: the MERL table is built with the light "
-                                               "at phi = 0, one tally per theta_i",
-                                               key, zero ? "0" : "a single value"));
-    };
-    if (table.get("phi_i")) single_value("phi_i", s.light.phi_i_deg, true);
-    if (table.get("sample_rotation")) single_value("sample_rotation", s.light.sample_rotation_deg, false);
-    std::vector<double> sorted = s.light.theta_i_deg;
-    std::sort(sorted.begin(), sorted.end());
-    if (std::adjacent_find(sorted.begin(), sorted.end()) != sorted.end())
-      reader.fail(*table.get("theta_i"), "'theta_i' of a merl scan lists a value twice (one tally per theta_i)");
-    // Wavelengths → channels: where the list was written (the scan's key or the sample's).
-    const toml::node* wavelength_node = table.get("wavelength_nm");
-    const int wavelength_line = wavelength_node ? int(wavelength_node->source().begin.line) : sample.wavelengths_line;
-    std::vector<double> wavelengths = s.light.wavelengths_nm;
-    const bool grey = wavelengths.size() == 1 || sample.material == "none";
-    if (grey) {
-      s.channel_wavelengths_nm = {wavelengths.front(), wavelengths.front(), wavelengths.front()};
-    } else if (wavelengths.size() == 3) {
-      std::sort(wavelengths.begin(), wavelengths.end(), std::greater<>());  // the longest is red
-      if (wavelengths[0] == wavelengths[1] || wavelengths[1] == wavelengths[2])
-        reader.fail(wavelength_line, "a merl scan's three wavelengths (R, G, B) must differ");
-      s.channel_wavelengths_nm = {wavelengths[0], wavelengths[1], wavelengths[2]};
-    } else {
-      reader.fail(wavelength_line,
-                  fmt::format("a merl scan needs 3 wavelengths (R, G, B, the longest red) or 1 (grey), got {} ({}); "
-                              "scan '{}' at line {}",
-                              wavelengths.size(), fmt::join(wavelengths, ", "), scan.name, line));
-    }
-    scan.definition = s;
-  } else {
-    reader.fail(type_node, fmt::format("unknown scan type '{}' (expected grid, list, in-plane, hemisphere, retro "
-                                       "or merl)",
-                                       scan.type));
-  }
+  const std::string where = fmt::format("[[scan]] '{}' (type {})", scan.name, type);
+  std::set<std::string> keys = entry->keys;
+  keys.insert({"type", "name", "rays_per_point"});
+  if (entry->with_light) keys.insert(kLightKeys.begin(), kLightKeys.end());
+  reader.check_keys(table, keys, where);
+  scan.definition = entry->read({reader, table, node, type_node, line, sample, scan.name, where});
   return scan;
 }
 
 }  // namespace
+
+std::string_view Scan::type() const { return kScanTypes[definition.index()].name; }
 
 Campaign parse_campaign(const std::string& text, const std::filesystem::path& file) {
   const Reader reader(file);
@@ -503,8 +563,8 @@ Campaign parse_campaign(const std::string& text, const std::filesystem::path& fi
   if (array->empty()) reader.fail(*scans, "'scan' is empty: nothing to measure");
   for (const toml::node& node : *array) {
     campaign.scans.push_back(read_scan(reader, node, campaign.scans.size() + 1, campaign.sample, campaign.rays_per_point));
-    if (campaign.scans.back().type == "merl" &&
-        std::count_if(campaign.scans.begin(), campaign.scans.end(), [](const Scan& s) { return s.type == "merl"; }) > 1)
+    const auto is_merl = [](const Scan& s) { return std::holds_alternative<MerlScan>(s.definition); };
+    if (is_merl(campaign.scans.back()) && std::count_if(campaign.scans.begin(), campaign.scans.end(), is_merl) > 1)
       reader.fail(node, "a campaign has at most one merl scan (it makes the one merl.binary)");
   }
   return campaign;

@@ -12,6 +12,7 @@
 #include <filesystem>
 #include <optional>
 #include <string>
+#include <string_view>
 #include <variant>
 #include <vector>
 
@@ -105,12 +106,18 @@ struct MerlScan {
   std::array<double, 3> channel_wavelengths_nm{};  // R, G, B
 };
 
+// The scan kinds, one alternative per type; each has its row in campaign.cpp's scan type table
+// (its name in the file, its keys, its read function), in this order.
+using ScanDefinition = std::variant<GridScan, ListScan, InPlaneScan, HemisphereScan, RetroScan, MerlScan>;
+
 struct Scan {
-  std::string type;  // "grid", "list", "in-plane", "hemisphere", "retro", "merl"
   std::string name;  // `name` key, default "<type>-<n>" (n counts from 1 over all scans)
   int line = 0;      // line of the [[scan]] header, for messages
   std::uint64_t rays_per_point = 0;  // the scan's `rays_per_point` or the campaign's
-  std::variant<GridScan, ListScan, InPlaneScan, HemisphereScan, RetroScan, MerlScan> definition;
+  ScanDefinition definition;
+
+  // "grid", "list", "in-plane", "hemisphere", "retro", "merl": the type key, from the definition.
+  std::string_view type() const;
 };
 
 struct Campaign {

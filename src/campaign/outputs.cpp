@@ -60,7 +60,7 @@ std::string light_file_stem(const LightPosition& light) {
 }
 
 bool scan_is(const Campaign& campaign, const PlannedPoint& point, const char* type) {
-  return campaign.scans[point.scan].type == type;
+  return campaign.scans[point.scan].type() == type;
 }
 
 // A θ-φ heat map: rows θ, columns φ (row-major values, NaN: not measured), cells ± half steps.
@@ -117,7 +117,8 @@ const nlohmann::json* hemisphere_tally_of(const PlannedPoint& point, const std::
 
 std::optional<merl::MerlTable> merl_table_from_results(const Campaign& campaign, const Plan& plan,
                                                       const std::map<std::size_t, PointResult>& results) {
-  const auto scan_it = std::find_if(campaign.scans.begin(), campaign.scans.end(), [](const Scan& s) { return s.type == "merl"; });
+  const auto scan_it = std::find_if(campaign.scans.begin(), campaign.scans.end(),
+                                    [](const Scan& s) { return std::holds_alternative<MerlScan>(s.definition); });
   if (scan_it == campaign.scans.end()) return std::nullopt;
   const std::size_t scan_index = std::size_t(scan_it - campaign.scans.begin());
   const MerlScan& scan = std::get<MerlScan>(scan_it->definition);
@@ -192,7 +193,7 @@ std::string run_record(const Campaign& campaign, const Plan& plan, const Journal
   const InstrumentProfile& instrument = campaign.instrument;
   json scans = json::array();
   for (const Scan& scan : campaign.scans)
-    scans.push_back({{"name", scan.name}, {"type", scan.type}, {"rays_per_point", scan.rays_per_point}});
+    scans.push_back({{"name", scan.name}, {"type", std::string(scan.type())}, {"rays_per_point", scan.rays_per_point}});
   const json start = {
       {"uid", uid},
       {"time", start_time},

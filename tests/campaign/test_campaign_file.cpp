@@ -198,7 +198,42 @@ TEST(CampaignFile, EmptyScansAreErrorsWithTheirLine) {
 }
 
 TEST(CampaignFile, UnknownScanTypeIsAnErrorWithItsLine) {
-  expect_error(kHeader + "[[scan]]\nname = \"x\"\ntype = \"spiral\"\n", 7, "unknown scan type 'spiral'");
+  expect_error(kHeader + "[[scan]]\nname = \"x\"\ntype = \"spiral\"\n", 7,
+               "unknown scan type 'spiral' (expected grid, list, in-plane, hemisphere, retro or merl)");
+}
+
+// Every scan type of the table reads back as itself: the type key and the definition it made agree.
+TEST(CampaignFile, EachScanTypeNamesItsDefinition) {
+  const Campaign campaign = parse_campaign(kHeader + R"(
+[[scan]]
+type = "grid"
+theta_i = 10
+theta_r = 20
+[[scan]]
+type = "list"
+points = [{ theta_i = 10, theta_r = 20 }]
+[[scan]]
+type = "in-plane"
+theta_i = 10
+[[scan]]
+type = "hemisphere"
+theta_i = 10
+[[scan]]
+type = "retro"
+theta_i = 30
+[[scan]]
+type = "merl"
+theta_i = 10
+wavelength_nm = [650, 550, 450]
+)",
+                                           kFile);
+  std::vector<std::string> types, names;
+  for (const Scan& scan : campaign.scans) {
+    types.emplace_back(scan.type());
+    names.push_back(scan.name);
+  }
+  EXPECT_EQ(types, (std::vector<std::string>{"grid", "list", "in-plane", "hemisphere", "retro", "merl"}));
+  EXPECT_EQ(names, (std::vector<std::string>{"grid-1", "list-2", "in-plane-3", "hemisphere-4", "retro-5", "merl-6"}));
 }
 
 TEST(CampaignFile, MissingKeysAreErrors) {
