@@ -29,17 +29,6 @@ std::vector<std::string> split(const std::string& text, char separator) {
   }
 }
 
-// A generated tile: periodic, its rectangle and height range from the mesh.
-void set_tile(Microsurface& surface, TriMesh mesh, bool periodic) {
-  surface.mesh = std::move(mesh);
-  surface.mesh.update_face_normals();
-  const MeshBounds bounds = mesh_bounds(surface.mesh);
-  surface.periodic = periodic;
-  surface.tile_min = bounds.tile_min();
-  surface.tile_size = bounds.tile_size();
-  surface.z_min = bounds.lower.z;
-  surface.z_max = bounds.upper.z;
-}
 
 std::shared_ptr<const optics::MicrofacetDistribution> distribution_from(const SpecReader& reader) {
   const std::string& name = reader.text("distribution");
@@ -168,6 +157,17 @@ std::vector<MicrosurfaceKind> build_registry() {
 }
 
 }  // namespace
+
+void set_tile(Microsurface& surface, TriMesh mesh, bool periodic) {
+  surface.mesh = std::move(mesh);
+  surface.mesh.update_face_normals();
+  const MeshBounds bounds = mesh_bounds(surface.mesh);
+  surface.periodic = periodic;
+  surface.tile_min = bounds.tile_min();
+  surface.tile_size = bounds.tile_size();
+  surface.z_min = bounds.lower.z;
+  surface.z_max = bounds.upper.z;
+}
 
 const std::vector<MicrosurfaceKind>& microsurface_registry() {
   static const std::vector<MicrosurfaceKind> registry = build_registry();

@@ -94,6 +94,9 @@ std::string microsurface_kind_names();
 // The usage forms of the kinds, joined by ", " (all kinds, or only those with a mesh).
 std::string microsurface_usage(bool only_with_mesh = false);
 
+// Sets the sample's mesh and its tile rectangle and height range from the mesh (for make functions).
+void set_tile(Microsurface& surface, TriMesh mesh, bool periodic);
+
 // Parses SPEC and builds the sample. Throws std::invalid_argument naming the SPEC and the
 // offending key or value (unknown kind, unknown key, missing key, value out of range).
 Microsurface make_microsurface(const std::string& spec);
