@@ -122,10 +122,10 @@ std::vector<std::string> fields(const std::string& text) {
   return out;
 }
 
-// The vertices of a text OBJ, PLY or STL file, read before OpenMesh reads it. OpenMesh's text
-// readers parse numbers with iostream, which cannot read "nan" or "inf": they drop such a vertex
-// and the faces that use it (OBJ), or read 0 and lose their place in the file (OFF, whose vertices
-// check_off walks with the rest of its structure), and say so only on stderr.
+// The vertices of a text OBJ or STL file, read before OpenMesh reads it. OpenMesh's text readers
+// parse numbers with iostream, which cannot read "nan" or "inf": they drop such a vertex and the
+// faces that use it (OBJ), or read 0 and lose their place in the file (OFF and PLY, whose vertices
+// check_off and check_ply walk with the rest of their structure), and say so only on stderr.
 class TextVertexCheck {
  public:
   explicit TextVertexCheck(std::string path) : path_(std::move(path)) {}
@@ -134,7 +134,6 @@ class TextVertexCheck {
     std::ifstream in(path_, std::ios::binary);
     std::string line;
     // A binary file is OpenMesh's to read (it reads float bits, so validate_mesh sees a NaN).
-    if (format == MeshFormat::Ply) check_ply(in);  // OFF: its vertices are checked with its structure
     while (format == MeshFormat::Obj && next_line(in, line))
       if (line.size() > 1 && line[0] == 'v' && std::isspace(static_cast<unsigned char>(line[1])))
         check_vertex(fields(line.substr(1)), {0, 1, 2});
@@ -157,29 +156,6 @@ class TextVertexCheck {
 
   void check_vertex(const std::vector<std::string>& values, const std::array<std::size_t, 3>& xyz) {
     check_text_vertex(path_, vertex_index_++, line_number_, values, xyz);
-  }
-
-  // ASCII PLY: the header names the vertex properties; the vertices are the first lines after it.
-  void check_ply(std::istream& in) {
-    std::string line;
-    bool ascii = false, in_vertex = false;
-    std::size_t vertices = 0, property = 0;
-    std::array<std::size_t, 3> xyz{0, 1, 2};
-    while (next_line(in, line) && line.rfind("end_header", 0) != 0) {
-      const std::vector<std::string> words = fields(line);
-      if (words.size() >= 2 && words[0] == "format") ascii = words[1] == "ascii";
-      if (words.size() >= 3 && words[0] == "element") {
-        in_vertex = words[1] == "vertex";
-        if (in_vertex) vertices = std::strtoull(words[2].c_str(), nullptr, 10);
-      }
-      if (in_vertex && !words.empty() && words[0] == "property") {
-        const std::string& name = words.back();
-        if (name == "x" || name == "y" || name == "z") xyz[std::size_t(name[0] - 'x')] = property;
-        ++property;
-      }
-    }
-    if (!ascii) return;
-    for (std::size_t v = 0; v < vertices && next_line(in, line); ++v) check_vertex(fields(line), xyz);
   }
 
   std::string path_;
@@ -220,17 +196,25 @@ void check_obj_faces(std::istream& in, const std::string& path) {
   }
 }
 
+// What a PLY header says about the vertices.
+struct PlyHeader {
+  bool ascii = false;
+  std::uint64_t vertices = 0;
+  std::array<std::size_t, 3> xyz{0, 1, 2};  // positions of x, y and z among the vertex properties
+  std::size_t end_line = 0;                 // the end_header line's number
+};
+
 // PLY: the header is "ply", then format (version 1.0: OpenMesh loops on another), comment, obj_info,
 // element and property lines (a property after an element), up to an end_header line with its line end.
-void check_ply_header(std::istream& in, const std::string& path, std::uint64_t file_size) {
+PlyHeader read_ply_header(std::istream& in, const std::string& path, std::uint64_t file_size) {
+  PlyHeader header;
   std::string line;
-  bool element_seen = false;
+  bool element_seen = false, in_vertex = false;
+  std::size_t vertex_property = 0;
   for (std::size_t number = 1; std::getline(in, line); ++number) {
     if (!line.empty() && line.back() == '\r') line.pop_back();
     if (line.find('\0') != std::string::npos) refuse(path, number, "NUL byte in the PLY header");
-    std::istringstream stream(line);
-    std::vector<std::string> words;
-    for (std::string word; stream >> word;) words.push_back(word);
+    const std::vector<std::string> words = fields(line);
     if (number == 1) {
       if (line != "ply") refuse(path, number, "a PLY file starts with the line 'ply'");
       continue;
@@ -238,22 +222,46 @@ void check_ply_header(std::istream& in, const std::string& path, std::uint64_t f
     const std::string keyword = words.empty() ? "" : words[0];
     if (keyword == "end_header" && words.size() == 1) {
       if (in.eof()) refuse(path, number, "the end_header line has no line end");  // OpenMesh would search on forever
-      return;
+      header.end_line = number;
+      return header;
     }
     if (keyword == "comment" || keyword == "obj_info") continue;
     if (keyword == "format" && words.size() == 3 && words[2] == "1.0" &&
-        (words[1] == "ascii" || words[1] == "binary_little_endian" || words[1] == "binary_big_endian"))
-      continue;
-    if (keyword == "element" && words.size() == 3) {
-      header_count(words[2], file_size, path, number);
-      element_seen = true;
+        (words[1] == "ascii" || words[1] == "binary_little_endian" || words[1] == "binary_big_endian")) {
+      header.ascii = words[1] == "ascii";
       continue;
     }
-    if (keyword == "property" && element_seen && (words.size() == 3 || (words.size() == 5 && words[1] == "list")))
+    if (keyword == "element" && words.size() == 3) {
+      const std::uint64_t count = header_count(words[2], file_size, path, number);
+      element_seen = true;
+      in_vertex = words[1] == "vertex";
+      if (in_vertex) header.vertices = count;
       continue;
+    }
+    if (keyword == "property" && element_seen && (words.size() == 3 || (words.size() == 5 && words[1] == "list"))) {
+      const std::string& name = words.back();
+      if (in_vertex && (name == "x" || name == "y" || name == "z"))
+        header.xyz[std::size_t(name[0] - 'x')] = vertex_property;
+      if (in_vertex) ++vertex_property;
+      continue;
+    }
     refuse(path, number, "not a PLY header line: '" + line + "'");
   }
   refuse(path, 1, "the PLY header has no end_header line");
+}
+
+// PLY: the header, then (ASCII) the vertices, the first lines after it (blank and '#' lines skipped).
+void check_ply(std::istream& in, const std::string& path, std::uint64_t file_size) {
+  const PlyHeader header = read_ply_header(in, path, file_size);
+  if (!header.ascii) return;  // binary: OpenMesh reads float bits, so validate_mesh sees a NaN
+  std::string line;
+  std::size_t number = header.end_line;
+  for (std::uint64_t v = 0; v < header.vertices && std::getline(in, line);) {
+    ++number;
+    line.erase(0, line.find_first_not_of(" \t\r"));
+    if (line.empty() || line[0] == '#') continue;
+    check_text_vertex(path, v++, number, fields(line), header.xyz);
+  }
 }
 
 // OFF (text): a header line, a line of vertex, face and edge counts, a line per vertex (its three
@@ -301,7 +309,7 @@ void check_before_openmesh(const std::string& path, MeshFormat format) {
   const std::uint64_t file_size = std::filesystem::file_size(path);
   switch (format) {
     case MeshFormat::Obj: check_obj_faces(in, path); break;
-    case MeshFormat::Ply: check_ply_header(in, path, file_size); break;
+    case MeshFormat::Ply: check_ply(in, path, file_size); break;
     case MeshFormat::Off: check_off(in, path, file_size); break;
     case MeshFormat::Stl: break;  // nothing known that OpenMesh's STL reader trusts
   }
@@ -324,7 +332,7 @@ TriMesh read_mesh_file(const std::string& path) {
   std::error_code error;
   if (!std::filesystem::is_regular_file(path, error)) throw std::runtime_error("mesh file " + path + ": not found");
   TextVertexCheck(path).check(format);  // a non-finite vertex, named (OpenMesh would drop it)
-  check_before_openmesh(path, format);   // the structure OpenMesh trusts (and an OFF file's vertices)
+  check_before_openmesh(path, format);   // the structure OpenMesh trusts (and a PLY or OFF file's vertices)
   TriMesh mesh;
   OpenMesh::IO::Options options;
   const QuietOpenMeshLog quiet;
