@@ -8,6 +8,10 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include <fstream>
+#include <regex>
+#include <set>
+
 namespace gonio::geometry {
 namespace {
 
@@ -153,6 +157,34 @@ TEST(MicrosurfaceRegistry, AnisotropicKindsAreTheGratingsAndPyramidArrays) {
   EXPECT_EQ(anisotropic, "vgroove pyramids crossed ");
   EXPECT_EQ(find_microsurface_kind("sponge"), nullptr);
   EXPECT_EQ(microsurface_usage(true).find("vcavity"), std::string::npos);
+}
+
+// geometry/README.md's table of kinds is the users' copy of the registry: a row per kind, naming
+// each of its keys, with its anisotropic and mesh columns; no row for a kind that is not registered.
+TEST(MicrosurfaceRegistry, TheReadmeTableMatchesTheRegistry) {
+  std::ifstream in(GONIO_SOURCE_DIR "/geometry/README.md");
+  ASSERT_TRUE(in) << "geometry/README.md not found";
+  const std::regex row(R"(^\| `([a-z0-9-]+)` \|(.*)\| (yes|no)[^|]* \| (yes|no)[^|]* \|$)");
+  std::set<std::string> documented;
+  int number = 0;
+  for (std::string line; std::getline(in, line);) {
+    ++number;
+    std::smatch m;
+    if (!std::regex_match(line, m, row)) continue;
+    const std::string where = "geometry/README.md:" + std::to_string(number);
+    const MicrosurfaceKind* kind = find_microsurface_kind(m[1]);
+    if (!kind) {
+      ADD_FAILURE() << where << ": '" << m[1] << "' is not a registered kind";
+      continue;
+    }
+    documented.insert(kind->name);
+    for (const SpecKey& key : kind->keys)
+      EXPECT_NE(std::string(m[2]).find("`" + key.name + "`"), std::string::npos) << where << ": key " << key.name;
+    EXPECT_EQ(m[3] == "yes", kind->anisotropic) << where << ": anisotropic";
+    EXPECT_EQ(m[4] == "yes", kind->has_mesh) << where << ": mesh";
+  }
+  for (const MicrosurfaceKind& kind : microsurface_registry())
+    EXPECT_TRUE(documented.count(kind.name)) << "geometry/README.md has no row for " << kind.name;
 }
 
 }  // namespace
