@@ -56,9 +56,10 @@ void SimulatedClock::set_scale(double time_scale) {
   scale_ = time_scale;
 }
 
-Instrument::Instrument(InstrumentConfig config, std::unique_ptr<MeasurementBackend> backend)
+Instrument::Instrument(InstrumentConfig config, std::unique_ptr<MeasurementBackend> backend, double backend_build_time_s)
     : config_(std::move(config)),
       backend_(std::move(backend)),
+      backend_build_time_s_(backend_build_time_s),
       wavelength_range_nm_(backend_->wavelength_range_nm()),
       clock_(config_.time_scale),
       axes_(make_axes(config_)) {
@@ -302,6 +303,7 @@ void Instrument::worker_loop() {
     std::shared_ptr<HemisphereTally> tally;
     std::string failure;
     lock.unlock();  // the backend may take seconds: status reads go on meanwhile
+    const auto started = std::chrono::steady_clock::now();
     try {
       if (injected_failure) throw std::runtime_error("injected failure (fault_fail_next_measurements)");
       if (pending.hemisphere) {
@@ -322,6 +324,7 @@ void Instrument::worker_loop() {
       result.reset();
       failure = e.what();
     }
+    const double elapsed_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
     lock.lock();
     measuring_ = false;
     if (measurement_cancelled_) {
@@ -329,6 +332,7 @@ void Instrument::worker_loop() {
     } else if (result) {
       result_ = *result;
       result_seed_ = static_cast<std::uint32_t>(request.seed);
+      measurement_time_s_ = elapsed_s;
       result_valid_ = true;
       result_kind_ = pending.hemisphere ? ResultKind::hemisphere : ResultKind::detector;
       tally_ = std::move(tally);
@@ -369,6 +373,8 @@ InstrumentSnapshot Instrument::snapshot() const {
   s.result_seed = result_seed_;
   s.simulated_time_s = now;
   s.result_kind = result_kind_;
+  s.measurement_time_s = measurement_time_s_;
+  s.backend_build_time_s = backend_build_time_s_;
   if (result_valid_ && tally_) {
     s.tally_theta_bins = tally_->theta_bins;
     s.tally_phi_bins = tally_->phi_bins;

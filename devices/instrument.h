@@ -50,6 +50,8 @@ struct InstrumentSnapshot {
   double simulated_time_s = 0.0;
   ResultKind result_kind = ResultKind::none;   // of the result registers (none until the first)
   int tally_theta_bins = 0, tally_phi_bins = 0;  // the held tally's grid; 0 unless result_kind is hemisphere
+  double measurement_time_s = 0.0;    // real time the backend spent on the last result
+  double backend_build_time_s = 0.0;  // real time building the backend took
 };
 
 // Simulated seconds: real elapsed time × time scale, re-based whenever the scale changes; at
@@ -71,7 +73,8 @@ class SimulatedClock {
 
 class Instrument {
  public:
-  Instrument(InstrumentConfig config, std::unique_ptr<MeasurementBackend> backend);
+  // `backend_build_time_s`: how long building `backend` took, reported in the status block.
+  Instrument(InstrumentConfig config, std::unique_ptr<MeasurementBackend> backend, double backend_build_time_s = 0.0);
   ~Instrument();
   Instrument(const Instrument&) = delete;
   Instrument& operator=(const Instrument&) = delete;
@@ -132,6 +135,8 @@ class Instrument {
   MeasurementResult result_{0.0, 0.0, 0.0};
   std::uint32_t measurement_count_ = 0;
   std::uint32_t result_seed_ = 0;
+  double measurement_time_s_ = 0.0;
+  double backend_build_time_s_ = 0.0;
   std::uint16_t injected_failures_ = 0;
   ResultKind result_kind_ = ResultKind::none;
   std::shared_ptr<const HemisphereTally> tally_;  // set with a valid hemispherical result

@@ -82,7 +82,11 @@ void InstrumentClient::reconnect() {
 void InstrumentClient::transact(const std::function<int()>& call, const std::string& what) {
   if (!ctx_) throw ConnectionError(fmt::format("instrument {}: {}: not connected", endpoint_, what));
   for (int attempt = 0;; ++attempt) {
-    if (call() >= 0) return;
+    const auto started = std::chrono::steady_clock::now();
+    const int rc = call();
+    ++statistics_.requests;
+    statistics_.request_s += std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
+    if (rc >= 0) return;
     const int error = errno;
     const int code = error > MODBUS_ENOBASE && error <= MODBUS_ENOBASE + 0x0B ? error - MODBUS_ENOBASE : 0;
     if (code == static_cast<int>(ModbusException::server_busy) && attempt < options_.busy_retries) {
@@ -207,12 +211,25 @@ InstrumentStatus InstrumentClient::read_status() {
   s.result_kind = static_cast<ResultKind>(r[input::result_kind.address]);
   s.tally_theta_bins = r[input::tally_theta_bins.address];
   s.tally_phi_bins = r[input::tally_phi_bins.address];
+  s.measurement_time_s = decode_u32(r.data() + input::measurement_time_us.address) * 1e-6;
+  s.backend_build_time_s = decode_u32(r.data() + input::backend_build_time_us.address) * 1e-6;
   return s;
 }
 
-void InstrumentClient::command(Command cmd) {
+void InstrumentClient::command(Command cmd) { write_command_block(holding::command.address, {}, cmd); }
+
+void InstrumentClient::write_command_block(int address, std::vector<std::uint16_t> words, Command cmd) {
+  const auto code = static_cast<std::uint16_t>(cmd);
   try {
-    write_u16(holding::command, static_cast<std::uint16_t>(cmd));
+    if (words.empty()) {
+      write_u16(holding::command, code);
+    } else {
+      words.push_back(code);
+      const int count = static_cast<int>(words.size());
+      transact([&] { return modbus_write_registers(ctx_, address, count, words.data()); },
+               fmt::format("write {} with {} = {} ({})", describe_block(RegisterTable::holding, address, count),
+                           holding::command.name, code, command_name(code)));
+    }
   } catch (const ModbusError& e) {
     if (e.exception_code() != static_cast<int>(ModbusException::illegal_data_value)) throw;
     // Say why: the alarm the refusal raised (limit, blocked geometry, not homed), if any.
@@ -226,13 +243,17 @@ void InstrumentClient::command(Command cmd) {
 InstrumentStatus InstrumentClient::wait_until(const std::function<bool(const InstrumentStatus&)>& done,
                                               std::chrono::milliseconds timeout, const std::string& what) {
   const auto deadline = std::chrono::steady_clock::now() + timeout;
+  auto interval = options_.poll_first_interval;
   for (;;) {
     InstrumentStatus s = read_status();
     if (done(s)) return s;
     if (std::chrono::steady_clock::now() > deadline)
       throw std::runtime_error(fmt::format("instrument {}: {} not reached within {} ms (status 0x{:02X}, alarm {})",
                                            endpoint_, what, timeout.count(), s.status, static_cast<int>(s.alarm)));
-    std::this_thread::sleep_for(options_.poll_interval);
+    const auto slept_from = std::chrono::steady_clock::now();
+    std::this_thread::sleep_for(interval);
+    statistics_.poll_sleep_s += std::chrono::duration<double>(std::chrono::steady_clock::now() - slept_from).count();
+    interval = std::min(2 * interval, options_.poll_max_interval);
   }
 }
 
@@ -266,20 +287,67 @@ void InstrumentClient::configure_detector(const DetectorSettings& settings) {
   write_u32(holding::measurement_seed, settings.seed);
 }
 
-InstrumentStatus InstrumentClient::measure(std::chrono::milliseconds timeout) { return run_measurement(Command::measure, timeout); }
+InstrumentStatus InstrumentClient::measure(std::chrono::milliseconds timeout) {
+  return run_measurement(Command::measure, read_u32(input::measurement_count), timeout);
+}
+
+namespace {
+
+std::uint16_t bin_count_word(int bins, const char* what) {
+  if (bins < 0 || bins > 0xFFFF)
+    throw std::invalid_argument(fmt::format("hemisphere grid: {} bins {} must fit a u16 register", what, bins));
+  return static_cast<std::uint16_t>(bins);
+}
+
+}  // namespace
 
 HemisphereGrid InstrumentClient::measure_hemisphere(int theta_bins, int phi_bins, std::chrono::milliseconds timeout) {
-  if (theta_bins < 0 || theta_bins > 0xFFFF || phi_bins < 0 || phi_bins > 0xFFFF)
-    throw std::invalid_argument(fmt::format("hemisphere grid {} x {}: bin counts must fit a u16 register", theta_bins, phi_bins));
   write_registers(holding::hemisphere_theta_bins.address,
-                  {static_cast<std::uint16_t>(theta_bins), static_cast<std::uint16_t>(phi_bins)});
-  run_measurement(Command::measure_hemisphere, timeout);
+                  {bin_count_word(theta_bins, "theta"), bin_count_word(phi_bins, "phi")});
+  run_measurement(Command::measure_hemisphere, read_u32(input::measurement_count), timeout);
   return read_tally();
 }
 
-HemisphereGrid InstrumentClient::read_tally() {
+InstrumentStatus InstrumentClient::move_with_settings(const Pose& pose, const DetectorSettings& settings,
+                                                      std::chrono::milliseconds timeout) {
+  std::vector<std::uint16_t> words;  // holding 0-15: five targets, wavelength, rays, aperture
+  for (double deg : {pose.light_theta_deg, pose.light_phi_deg, pose.detector_theta_deg, pose.detector_phi_deg,
+                     pose.sample_rotation_deg, settings.wavelength_nm}) {
+    const auto w = encode_f32(static_cast<float>(deg));
+    words.insert(words.end(), w.begin(), w.end());
+  }
+  for (auto w : {encode_u32(settings.rays_per_exposure), encode_f32(static_cast<float>(settings.aperture_half_angle_deg))})
+    words.insert(words.end(), w.begin(), w.end());
+  static_assert(holding::light_theta_target.address == 0 && holding::command.address == 16,
+                "the move block is holding 0-16: targets, detector settings, then the command");
+  write_command_block(holding::light_theta_target.address, std::move(words), Command::move);
+  return wait_until([](const InstrumentStatus& s) { return !s.moving(); }, timeout, "MOVE (in position)");
+}
+
+InstrumentStatus InstrumentClient::measure_at(const Pose& pose, const DetectorSettings& settings,
+                                              std::chrono::milliseconds timeout) {
+  write_u32(holding::measurement_seed, settings.seed);
+  const InstrumentStatus in_position = move_with_settings(pose, settings, timeout);
+  return run_measurement(Command::measure, in_position.measurement_count, timeout);
+}
+
+HemisphereGrid InstrumentClient::measure_hemisphere_at(const Pose& pose, const DetectorSettings& settings,
+                                                       int theta_bins, int phi_bins, std::chrono::milliseconds timeout) {
+  static_assert(holding::hemisphere_theta_bins.address == holding::measurement_seed.address + 2 &&
+                    holding::hemisphere_phi_bins.address == holding::measurement_seed.address + 3,
+                "seed and grid are one block, holding 19-22");
+  const auto seed = encode_u32(settings.seed);
+  write_registers(holding::measurement_seed.address,
+                  {seed[0], seed[1], bin_count_word(theta_bins, "theta"), bin_count_word(phi_bins, "phi")});
+  const InstrumentStatus in_position = move_with_settings(pose, settings, timeout);
+  return read_tally_planes(run_measurement(Command::measure_hemisphere, in_position.measurement_count, timeout));
+}
+
+HemisphereGrid InstrumentClient::read_tally() { return read_tally_planes(read_status()); }
+
+HemisphereGrid InstrumentClient::read_tally_planes(const InstrumentStatus& status) {
   HemisphereGrid grid;
-  grid.status = read_status();
+  grid.status = status;
   if (grid.status.result_kind != ResultKind::hemisphere || !grid.status.result_valid())
     throw std::runtime_error(fmt::format("instrument {}: no hemispherical result is held (result kind {}, status 0x{:02X})",
                                          endpoint_, static_cast<int>(grid.status.result_kind), grid.status.status));
@@ -298,8 +366,7 @@ HemisphereGrid InstrumentClient::read_tally() {
   return grid;
 }
 
-InstrumentStatus InstrumentClient::run_measurement(Command cmd, std::chrono::milliseconds timeout) {
-  const std::uint32_t before = read_u32(input::measurement_count);
+InstrumentStatus InstrumentClient::run_measurement(Command cmd, std::uint32_t before, std::chrono::milliseconds timeout) {
   command(cmd);
   const InstrumentStatus s = wait_until(
       [before](const InstrumentStatus& s) { return !s.measuring() && (s.measurement_count != before || s.alarmed()); },

@@ -47,7 +47,11 @@ struct ClientOptions {
   std::chrono::milliseconds response_timeout{1000};
   int busy_retries = 100;  // attempts after the first one answered with exception 06
   std::chrono::milliseconds busy_retry_interval{20};
-  std::chrono::milliseconds poll_interval{5};  // wait_until's status polling
+  // wait_until polls at once, then after poll_first_interval, doubling up to poll_max_interval:
+  // an instant instrument is noticed within a fraction of a millisecond, a slow one costs a
+  // status read every poll_max_interval.
+  std::chrono::microseconds poll_first_interval{25};
+  std::chrono::microseconds poll_max_interval{5000};
   int unit_id = 1;
   int rtu_baud = 115200;  // for RTU endpoints, 8N1
 };
@@ -86,6 +90,14 @@ struct HemisphereGrid {
   double at(int theta_bin, int phi_bin) const { return brdf[std::size_t(theta_bin) * std::size_t(phi_bins) + std::size_t(phi_bin)]; }
 };
 
+// What the link cost so far: every request (its round trip, BUSY retries included) and the
+// sleeps between status polls.
+struct LinkStatistics {
+  std::uint64_t requests = 0;
+  double request_s = 0.0;     // inside libmodbus calls
+  double poll_sleep_s = 0.0;  // sleeping between polls of wait_until
+};
+
 class InstrumentClient {
  public:
   // `endpoint` is "HOST:PORT" for TCP or a serial device path ("/dev/ttyUSB0", "/dev/pts/3") for RTU.
@@ -95,6 +107,7 @@ class InstrumentClient {
   InstrumentClient& operator=(const InstrumentClient&) = delete;
 
   const std::string& endpoint() const { return endpoint_; }
+  const LinkStatistics& statistics() const { return statistics_; }
   // Drop the link and open it again (after a ConnectionError).
   void reconnect();
 
@@ -122,6 +135,12 @@ class InstrumentClient {
   void configure_detector(const DetectorSettings& settings);
   // MEASURE at the current position and wait for the result (throws MeasurementFailed on alarm 4).
   InstrumentStatus measure(std::chrono::milliseconds timeout);
+  // One point in the fewest requests: the seed, then targets, detector settings and MOVE as one
+  // block (holding 0-16), wait in position, MEASURE, wait for the result. `timeout` bounds each wait.
+  InstrumentStatus measure_at(const Pose& pose, const DetectorSettings& settings, std::chrono::milliseconds timeout);
+  // The same for MEASURE_HEMISPHERE (seed and grid in one block, holding 19-22), then the tally.
+  HemisphereGrid measure_hemisphere_at(const Pose& pose, const DetectorSettings& settings, int theta_bins,
+                                       int phi_bins, std::chrono::milliseconds timeout);
   // MEASURE_HEMISPHERE over theta_bins × phi_bins at the current position (the detector arm is not
   // used), wait for the result and read the tally block (read_tally).
   HemisphereGrid measure_hemisphere(int theta_bins, int phi_bins, std::chrono::milliseconds timeout);
@@ -138,12 +157,21 @@ class InstrumentClient {
   // error for `what` (e.g. "write holding register 16 (command) = 1 (MOVE)").
   void transact(const std::function<int()>& call, const std::string& what);
   void check_type(const Register& reg, RegisterType type) const;
-  // MEASURE or MEASURE_HEMISPHERE, then wait for measurement_count to move (or alarm 4).
-  InstrumentStatus run_measurement(Command cmd, std::chrono::milliseconds timeout);
+  // Writes a block of holding registers that ends with the command register, retrying while
+  // BUSY; a refusal names the alarm it raised (as command() does).
+  void write_command_block(int address, std::vector<std::uint16_t> words, Command cmd);
+  // MOVE to `pose` with the detector settings in the same block; returns the in-position status.
+  InstrumentStatus move_with_settings(const Pose& pose, const DetectorSettings& settings,
+                                      std::chrono::milliseconds timeout);
+  // MEASURE or MEASURE_HEMISPHERE, then wait for measurement_count to move past `before` (or alarm 4).
+  InstrumentStatus run_measurement(Command cmd, std::uint32_t before, std::chrono::milliseconds timeout);
+  // Both planes of the tally that `status` (read after the result was ready) describes.
+  HemisphereGrid read_tally_planes(const InstrumentStatus& status);
 
   std::string endpoint_;
   ClientOptions options_;
   modbus_t* ctx_ = nullptr;
+  LinkStatistics statistics_;
 };
 
 }  // namespace gonio::devices

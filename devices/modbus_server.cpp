@@ -12,6 +12,7 @@
 
 #include <algorithm>
 #include <cerrno>
+#include <chrono>
 #include <cstring>
 #include <stdexcept>
 
@@ -22,6 +23,15 @@ constexpr int kMbapLength = 7;  // transaction id, protocol id, length, unit id
 constexpr int kMaxAdu = MODBUS_TCP_MAX_ADU_LENGTH;
 
 std::uint16_t be16(const std::uint8_t* p) { return static_cast<std::uint16_t>((p[0] << 8) | p[1]); }
+
+// The instrument with its backend, timing the backend's construction (the tracer builds its scene
+// there) for the backend_build_time_us register.
+std::unique_ptr<Instrument> make_timed_instrument(const InstrumentConfig& config, const MeasurementBackendFactory& factory) {
+  const auto started = std::chrono::steady_clock::now();
+  auto backend = factory(config);
+  const double build_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
+  return std::make_unique<Instrument>(config, std::move(backend), build_time_s);
+}
 
 std::string peer_name(int fd) {
   sockaddr_in addr{};
@@ -110,7 +120,7 @@ ServerOptions ServerOptions::from_config(const InstrumentConfig& config) {
 ModbusServer::ModbusServer(const InstrumentConfig& config, const MeasurementBackendFactory& backend_factory,
                            ServerOptions options)
     : options_(std::move(options)),
-      instrument_(std::make_unique<Instrument>(config, backend_factory(config))),
+      instrument_(make_timed_instrument(config, backend_factory)),
       bank_(*instrument_, options_.fault_injection) {
   server_id_ = fmt::format("{} (gonio {}), backend {}", config.name, GONIO_VERSION, instrument_->backend_name());
   if (server_id_.size() > 240) server_id_.resize(240);  // the byte count is one byte

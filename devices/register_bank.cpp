@@ -97,6 +97,9 @@ void RegisterBank::input_image(std::uint16_t* image) const {
   put(image, input::multiple_bounce_brdf_stderr, s.result.multiple_bounce_brdf_stderr);
   put(image, input::solid_angle_sr, s.result.solid_angle_sr);
   put(image, input::simulated_clock_ms, std::fmod(std::floor(s.simulated_time_s * 1000.0), 4294967296.0));
+  constexpr double kMaxU32 = 4294967295.0;  // µs: 71 minutes; a longer time reads as the maximum
+  put(image, input::measurement_time_us, std::min(std::round(s.measurement_time_s * 1e6), kMaxU32));
+  put(image, input::backend_build_time_us, std::min(std::round(s.backend_build_time_s * 1e6), kMaxU32));
   const auto [wl_min, wl_max] = instrument_.wavelength_range_nm();
   put(image, input::wavelength_min_nm, wl_min);
   put(image, input::wavelength_max_nm, wl_max);

@@ -92,14 +92,20 @@ constexpr Register tally_phi_bins{RegisterTable::input, 38, RegisterType::u16, "
 constexpr Register single_bounce_brdf_stderr{RegisterTable::input, 39, RegisterType::f32, "single_bounce_brdf_stderr"};
 constexpr Register multiple_bounce_brdf_stderr{RegisterTable::input, 41, RegisterType::f32,
                                                "multiple_bounce_brdf_stderr"};
+// Where the instrument's time went: the backend's work for the last result (the trace, or the
+// reading of the kept one) and the building of the backend (the tracer's scene), both in µs of
+// real time, so a campaign can tell physics from overhead over the link alone.
+constexpr Register measurement_time_us{RegisterTable::input, 43, RegisterType::u32, "measurement_time_us"};
+constexpr Register backend_build_time_us{RegisterTable::input, 45, RegisterType::u32, "backend_build_time_us"};
 
 inline constexpr std::array all{status, alarm_code, light_theta_actual, light_phi_actual, detector_theta_actual,
                                 detector_phi_actual, sample_rotation_actual, detector_signal, brdf, brdf_stderr,
                                 measurement_count, cosine_corrected_brdf, single_bounce_brdf,
                                 multiple_bounce_brdf, solid_angle_sr, simulated_clock_ms, wavelength_min_nm,
                                 wavelength_max_nm, result_seed, result_kind, tally_theta_bins, tally_phi_bins,
-                                single_bounce_brdf_stderr, multiple_bounce_brdf_stderr};
-inline constexpr std::uint16_t table_size = 43;  // the status block: one FC04 read (≤ 125)
+                                single_bounce_brdf_stderr, multiple_bounce_brdf_stderr, measurement_time_us,
+                                backend_build_time_us};
+inline constexpr std::uint16_t table_size = 47;  // the status block: one FC04 read (≤ 125)
 }  // namespace input
 
 // The hemispherical tally block (input registers, FC04, outside input::table_size): cell

@@ -134,11 +134,11 @@ void measure_hemispherical_point(devices::InstrumentClient& client, const RunOpt
   const MerlScan& scan = std::get<MerlScan>(campaign.scans[point.scan].definition);
   devices::HemisphereGrid grid;
   with_reconnect(client, options, [&] {
-    client.move_to(hemispherical_pose(point.geometry, client.read_status(), campaign.instrument.guard_angle_deg),
-                   kMoveTimeout);
-    client.configure_detector({point.geometry.wavelength_nm, static_cast<std::uint32_t>(point.rays),
-                               campaign.instrument.detector_aperture_deg, light.seed});
-    grid = client.measure_hemisphere(scan.theta_o_bins, scan.phi_o_bins, kMeasureTimeout);
+    grid = client.measure_hemisphere_at(
+        hemispherical_pose(point.geometry, client.read_status(), campaign.instrument.guard_angle_deg),
+        {point.geometry.wavelength_nm, static_cast<std::uint32_t>(point.rays), campaign.instrument.detector_aperture_deg,
+         light.seed},
+        scan.theta_o_bins, scan.phi_o_bins, kMeasureTimeout);
   });
   const devices::MeasurementResult& summary = grid.status.result;
   take_measurement(result, summary);  // brdf = ρ/π
@@ -317,10 +317,10 @@ RunSummary run_campaign(const Campaign& campaign, const RunOptions& options) {
           devices::InstrumentStatus status;
           const std::uint32_t seed = light->seed;  // a copy: clang 14 cannot capture a structured binding
           with_reconnect(client, options, [&] {
-            client.move_to(pose_of(point.geometry), kMoveTimeout);
-            client.configure_detector({point.geometry.wavelength_nm, static_cast<std::uint32_t>(point.rays),
-                                       campaign.instrument.detector_aperture_deg, seed});
-            status = client.measure(kMeasureTimeout);
+            status = client.measure_at(pose_of(point.geometry),
+                                       {point.geometry.wavelength_nm, static_cast<std::uint32_t>(point.rays),
+                                        campaign.instrument.detector_aperture_deg, seed},
+                                       kMeasureTimeout);
           });
           take_measurement(result, status.result);
         }
