@@ -201,20 +201,44 @@ Journal Journal::resume(const std::filesystem::path& file, const std::filesystem
   return journal;
 }
 
-Journal::Journal(Journal&& other) noexcept : path_(std::move(other.path_)), fd_(other.fd_) { other.fd_ = -1; }
+Journal::Journal(Journal&& other) noexcept
+    : path_(std::move(other.path_)),
+      fd_(other.fd_),
+      sync_interval_s_(other.sync_interval_s_),
+      unsynced_(other.unsynced_),
+      last_sync_(other.last_sync_),
+      statistics_(other.statistics_) {
+  other.fd_ = -1;
+}
 
 Journal& Journal::operator=(Journal&& other) noexcept {
   if (this != &other) {
     if (fd_ >= 0) ::close(fd_);
     path_ = std::move(other.path_);
     fd_ = other.fd_;
+    sync_interval_s_ = other.sync_interval_s_;
+    unsynced_ = other.unsynced_;
+    last_sync_ = other.last_sync_;
+    statistics_ = other.statistics_;
     other.fd_ = -1;
   }
   return *this;
 }
 
 Journal::~Journal() {
-  if (fd_ >= 0) ::close(fd_);
+  if (fd_ < 0) return;
+  if (unsynced_) ::fsync(fd_);  // best effort: a destructor cannot report; sync() can
+  ::close(fd_);
+}
+
+void Journal::sync() {
+  if (!unsynced_) return;
+  const auto started = std::chrono::steady_clock::now();
+  if (::fsync(fd_) != 0) fail_errno("journal fsync failed", path_);
+  last_sync_ = std::chrono::steady_clock::now();
+  unsynced_ = false;
+  ++statistics_.fsyncs;
+  statistics_.fsync_s += std::chrono::duration<double>(last_sync_ - started).count();
 }
 
 void Journal::append(const PointResult& result) { append_record(to_json(result)); }
@@ -224,6 +248,7 @@ void Journal::append_reference(const nlohmann::json& reference) {
 }
 
 void Journal::append_record(const nlohmann::json& record) {
+  const auto started = std::chrono::steady_clock::now();
   const std::string line = journal_line(record);
   std::size_t written = 0;
   while (written < line.size()) {
@@ -234,7 +259,10 @@ void Journal::append_record(const nlohmann::json& record) {
     }
     written += std::size_t(n);
   }
-  if (::fsync(fd_) != 0) fail_errno("journal fsync failed", path_);
+  ++statistics_.appends;
+  statistics_.write_s += std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
+  unsynced_ = true;
+  if (std::chrono::duration<double>(std::chrono::steady_clock::now() - last_sync_).count() >= sync_interval_s_) sync();
 }
 
 std::string new_run_uid() {

@@ -1,16 +1,21 @@
 #pragma once
 // The campaign journal: checkpoint and resume. An append-only JSON-lines file; each line is
 //   {"crc32":"xxxxxxxx","record":{...}}
-// with the CRC-32 of the record's exact bytes. Every append is one write() followed by fsync(),
-// so a finished point is durable before the next one starts; the file's directory is fsynced when
-// the journal is created. A SIGKILL mid-write can only leave a torn (or checksum-failing) LAST
-// line: loading ignores it and says so, resuming truncates it away. A bad line anywhere else is
-// corruption and an error naming FILE:LINE.
+// with the CRC-32 of the record's exact bytes. Every append is one write() before it returns, so a
+// finished point survives a SIGKILL of the campaign (the kernel holds the bytes) before the next
+// one starts. fsync() makes it survive a power loss too: after every append by default, or at most
+// once per sync interval (group commit, set_sync_interval) and on sync() and destruction; a power
+// loss then costs at most the points of the last interval, which a resume measures again with the
+// same seeds and so the same bytes. The file's directory is fsynced when the journal is created.
+// A SIGKILL mid-write can only leave a torn (or checksum-failing) LAST line: loading ignores it and
+// says so, resuming truncates it away. A bad line anywhere else is corruption and an error naming
+// FILE:LINE.
 //
 // Line 1 is the header (campaign file, its SHA-256, run uid and start time); then one "point"
 // record per finished point, and "reference" records for reference measurements.
 #include <nlohmann/json.hpp>
 
+#include <chrono>
 #include <cstdint>
 #include <filesystem>
 #include <limits>
@@ -60,6 +65,12 @@ struct JournalContents {
 // a missing or bad header, or a point recorded twice.
 JournalContents load_journal(const std::filesystem::path& file);
 
+// What the journal's appends cost.
+struct JournalStatistics {
+  std::uint64_t appends = 0, fsyncs = 0;
+  double write_s = 0.0, fsync_s = 0.0;
+};
+
 class Journal {
  public:
   // A new journal for a campaign; refuses to overwrite an existing file.
@@ -77,9 +88,15 @@ class Journal {
   Journal& operator=(const Journal&) = delete;
   ~Journal();
 
-  // Durable on return (write + fsync); throws std::runtime_error on any I/O error.
+  // Written on return (SIGKILL-safe); fsynced too unless within the sync interval of the last
+  // fsync. Throws std::runtime_error on any I/O error.
   void append(const PointResult& result);
   void append_reference(const nlohmann::json& reference);
+  // Group commit: fsync at most once per `interval` (0, the default: after every append).
+  void set_sync_interval(double interval_s) { sync_interval_s_ = interval_s; }
+  // fsync now if an append is not yet synced.
+  void sync();
+  const JournalStatistics& statistics() const { return statistics_; }
 
   const std::filesystem::path& path() const { return path_; }
 
@@ -89,6 +106,10 @@ class Journal {
 
   std::filesystem::path path_;
   int fd_ = -1;
+  double sync_interval_s_ = 0.0;
+  bool unsynced_ = false;
+  std::chrono::steady_clock::time_point last_sync_{};
+  JournalStatistics statistics_;
 };
 
 // A fresh run uid (random UUID version 4 text).

@@ -288,12 +288,13 @@ std::string run_record(const Campaign& campaign, const Plan& plan, const Journal
                         {"timestamps", timestamps}};
     text += json::array({"event", event}).dump() + "\n";
   }
-  const json stop = {{"uid", uid + "-stop"},
+  json stop = {{"uid", uid + "-stop"},
                      {"run_start", uid},
                      {"time", outcome.stop_time_unix_s > 0.0 ? outcome.stop_time_unix_s : now_unix_s()},
                      {"exit_status", outcome.exit_status},
                      {"reason", outcome.reason},
                      {"num_events", {{"primary", seq_num}}}};
+  if (!outcome.time_budget.is_null()) stop["time_budget"] = outcome.time_budget;
   text += json::array({"stop", stop}).dump() + "\n";
   return text;
 }
@@ -416,19 +417,36 @@ PlotReport write_plots(const std::filesystem::path& directory, const Plan& plan,
 }
 
 OutputReport write_outputs(const std::filesystem::path& directory, const Campaign& campaign, const Plan& plan,
-                           const JournalContents& journal, const RunOutcome& outcome) {
+                           const JournalContents& journal, const RunOutcome& outcome, TimeBudget* budget) {
+  TimeBudget unused;
+  TimeBudget& times = budget ? *budget : unused;
+  const auto timed = [](double& seconds, const auto& step) {
+    const auto started = std::chrono::steady_clock::now();
+    step();
+    seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
+  };
   std::filesystem::create_directories(directory);
   OutputReport report;
   report.results_csv = directory / "results.csv";
   report.run_record = directory / "run.jsonl";
-  write_file_atomically(report.results_csv, results_csv(plan, journal.results));
-  write_file_atomically(report.run_record, run_record(campaign, plan, journal, outcome));
-  report.plots = write_plots(directory / "plots", plan, campaign, journal.results);
-  if (const std::optional<merl::MerlTable> table = merl_table_from_results(campaign, plan, journal.results)) {
-    report.merl_binary = directory / "merl.binary";
-    table->write(report.merl_binary);  // atomically (io::write_file_atomically)
-    report.merl_measured_cells = table->measured_count();
-  }
+  timed(times.results_s, [&] { write_file_atomically(report.results_csv, results_csv(plan, journal.results)); });
+  timed(times.plots_s, [&] { report.plots = write_plots(directory / "plots", plan, campaign, journal.results); });
+  timed(times.merl_s, [&] {
+    if (const std::optional<merl::MerlTable> table = merl_table_from_results(campaign, plan, journal.results)) {
+      report.merl_binary = directory / "merl.binary";
+      table->write(report.merl_binary);  // atomically (io::write_file_atomically)
+      report.merl_measured_cells = table->measured_count();
+    }
+  });
+  // Last, so its budget holds every output but itself.
+  timed(times.results_s, [&] {
+    RunOutcome stop = outcome;
+    if (budget) {
+      budget->update_wall();
+      stop.time_budget = budget->to_json();
+    }
+    write_file_atomically(report.run_record, run_record(campaign, plan, journal, stop));
+  });
   return report;
 }
 

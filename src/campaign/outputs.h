@@ -9,6 +9,7 @@
 #include "campaign/journal.h"
 #include "campaign/merl.h"
 #include "campaign/plan.h"
+#include "campaign/time_budget.h"
 
 #include <filesystem>
 #include <map>
@@ -32,6 +33,7 @@ struct RunOutcome {
   std::string exit_status = "success";  // "success", "abort" or "fail" (Bluesky's words)
   std::string reason;                   // empty on success
   double stop_time_unix_s = 0.0;        // 0: now
+  nlohmann::json time_budget = nullptr;  // the stop document's "time_budget" (TimeBudget), if set
 };
 
 // The run record as text (JSON lines): start, descriptor, one event per results.csv row, stop.
@@ -65,8 +67,9 @@ struct OutputReport {
   std::size_t merl_measured_cells = 0;  // of merl::kCellCount
 };
 
-// results.csv and run.jsonl (atomically), plots/ and merl.binary (atomically) in `directory`.
+// results.csv, plots/, merl.binary and run.jsonl (atomically, all but the plots) in `directory`.
+// With a `budget`, each output's time goes into it and run.jsonl, written last, carries it.
 OutputReport write_outputs(const std::filesystem::path& directory, const Campaign& campaign, const Plan& plan,
-                           const JournalContents& journal, const RunOutcome& outcome);
+                           const JournalContents& journal, const RunOutcome& outcome, TimeBudget* budget = nullptr);
 
 }  // namespace gonio::campaign

@@ -75,9 +75,27 @@ class EmbeddedInstrument {
   devices::ModbusServer server_;
 };
 
+// The journal's group-commit window: a power loss costs at most this much measuring, which a
+// resume repeats with the same seeds (and bytes); a SIGKILL costs nothing (journal.h).
+constexpr double kJournalSyncIntervalS = 0.5;
+
 // Generous bounds: the instrument reports progress; these only catch a dead one.
 constexpr auto kMoveTimeout = 600s;
 constexpr auto kMeasureTimeout = 3600s;
+
+// Starts an embedded instrument, its start (the scene build) timed into the budget.
+std::unique_ptr<EmbeddedInstrument> start_embedded(const devices::InstrumentConfig& config, TimeBudget& budget) {
+  const auto started = std::chrono::steady_clock::now();
+  auto instrument = std::make_unique<EmbeddedInstrument>(config);
+  budget.instrument_start_s += std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
+  return instrument;
+}
+
+void add_link_statistics(TimeBudget& budget, const devices::LinkStatistics& link) {
+  budget.modbus_requests += link.requests;
+  budget.modbus_request_s += link.request_s;
+  budget.modbus_wait_s += link.poll_sleep_s;
+}
 
 // Runs `exchange`, reconnecting after a lost link up to `retries` times.
 template <class Exchange>
@@ -130,7 +148,8 @@ nlohmann::json f32_list(const std::vector<double>& values) {
 // One hemispherical point: light in position, MEASURE_HEMISPHERE, the tally block read in chunks;
 // the tally goes into the journal record (PointResult::extra["hemisphere"]).
 void measure_hemispherical_point(devices::InstrumentClient& client, const RunOptions& options, const Campaign& campaign,
-                                 const PlannedPoint& point, const LightPosition& light, PointResult& result) {
+                                 const PlannedPoint& point, const LightPosition& light, PointResult& result,
+                                 TimeBudget& budget) {
   const MerlScan& scan = std::get<MerlScan>(campaign.scans[point.scan].definition);
   devices::HemisphereGrid grid;
   with_reconnect(client, options, [&] {
@@ -140,6 +159,7 @@ void measure_hemispherical_point(devices::InstrumentClient& client, const RunOpt
          light.seed},
         scan.theta_o_bins, scan.phi_o_bins, kMeasureTimeout);
   });
+  budget.tracing_s += grid.status.measurement_time_s;
   const devices::MeasurementResult& summary = grid.status.result;
   take_measurement(result, summary);  // brdf = ρ/π
   result.extra = {{"hemisphere",
@@ -151,15 +171,17 @@ void measure_hemispherical_point(devices::InstrumentClient& client, const RunOpt
 }
 
 // The reference standard: a Lambertian tile of albedo 0.99 on its own embedded stage.
-nlohmann::json measure_reference(const Campaign& campaign, const Plan& plan, const RunOptions& options) {
+nlohmann::json measure_reference(const Campaign& campaign, const Plan& plan, const RunOptions& options,
+                                 TimeBudget& budget) {
   constexpr double kAlbedo = 0.99;
   const double theta_i = plan.light_positions.empty() ? 0.0 : plan.light_positions.front().theta_i_deg;
   // Detector at the normal unless that is too close to the beam; then beyond the guard.
   const double theta_r = theta_i >= campaign.instrument.guard_angle_deg + 1.0 ? 0.0
                                                                              : theta_i + campaign.instrument.guard_angle_deg + 1.0;
   const double wavelength = campaign.sample.wavelengths_nm.empty() ? 550.0 : campaign.sample.wavelengths_nm.front();
-  EmbeddedInstrument reference(embedded_config(campaign, fmt::format("lambertian:albedo={}", kAlbedo), "none"));
-  devices::InstrumentClient client(reference.endpoint());
+  const auto reference =
+      start_embedded(embedded_config(campaign, fmt::format("lambertian:albedo={}", kAlbedo), "none"), budget);
+  devices::InstrumentClient client(reference->endpoint());
   devices::InstrumentStatus status;
   with_reconnect(client, options, [&] {
     client.home(kMoveTimeout);
@@ -170,6 +192,10 @@ nlohmann::json measure_reference(const Campaign& campaign, const Plan& plan, con
                                campaign.instrument.detector_aperture_deg, static_cast<std::uint32_t>(campaign.seed)});
     status = client.measure(kMeasureTimeout);
   });
+  budget.tracing_s += status.measurement_time_s;
+  budget.scene_build_s += status.backend_build_time_s;
+  const std::string instrument_id = client.report_server_id();
+  add_link_statistics(budget, client.statistics());
   const double beta = campaign.instrument.detector_aperture_deg * 3.14159265358979323846 / 180.0;
   const double expected = kAlbedo / 3.14159265358979323846 * (1.0 + std::cos(beta)) / 2.0;
   const double z = status.result.brdf_stderr > 0 ? (status.result.brdf - expected) / status.result.brdf_stderr : 0.0;
@@ -182,7 +208,7 @@ nlohmann::json measure_reference(const Campaign& campaign, const Plan& plan, con
           {"brdf_stderr", status.result.brdf_stderr},
           {"expected_brdf", expected},
           {"z_score", z},
-          {"instrument", client.report_server_id()},
+          {"instrument", instrument_id},
           {"time_unix_s", now_unix_s()}};
 }
 
@@ -237,6 +263,7 @@ std::string RunProgress::text() const {
 }
 
 RunSummary run_campaign(const Campaign& campaign, const RunOptions& options) {
+  TimeBudget budget;
   const Plan plan = plan_campaign(campaign);
   validate_campaign_against_instrument(campaign, plan);
 
@@ -260,6 +287,7 @@ RunSummary run_campaign(const Campaign& campaign, const RunOptions& options) {
     contents.header = {campaign.file.string(), campaign.file_sha256, new_run_uid(), now_unix_s()};
     journal.emplace(Journal::create(journal_path, contents.header));
   }
+  journal->set_sync_interval(kJournalSyncIntervalS);
   summary.already_done = contents.results.size();
   const auto order = run_order(plan);
   if (const auto missing = journal_gap(order, contents); !missing.empty()) {
@@ -273,24 +301,24 @@ RunSummary run_campaign(const Campaign& campaign, const RunOptions& options) {
   }
 
   RunOutcome outcome;
+  std::unique_ptr<EmbeddedInstrument> embedded;
+  std::optional<devices::InstrumentClient> link;
   try {
     if (contents.references.empty()) {
-      const nlohmann::json reference = measure_reference(campaign, plan, options);
+      const nlohmann::json reference = measure_reference(campaign, plan, options, budget);
       journal->append_reference(reference);
       contents.references.push_back(reference);
     }
 
-    std::unique_ptr<EmbeddedInstrument> embedded;
     std::string endpoint = options.connect;
     if (endpoint.empty()) {
-      embedded = std::make_unique<EmbeddedInstrument>(
-          embedded_config(campaign, campaign.sample.spec, campaign.sample.material));
+      embedded = start_embedded(embedded_config(campaign, campaign.sample.spec, campaign.sample.material), budget);
       endpoint = embedded->endpoint();
     }
-    devices::InstrumentClient client(endpoint);
+    devices::InstrumentClient& client = link.emplace(endpoint);
     with_reconnect(client, options, [&] {
       client.set_time_scale(campaign.instrument.time_scale);
-      client.home(kMoveTimeout);
+      budget.scene_build_s += client.home(kMoveTimeout).backend_build_time_s;
     });
 
     // What is left to measure, in the runner's order.
@@ -312,7 +340,7 @@ RunSummary run_campaign(const Campaign& campaign, const RunOptions& options) {
       result.rays = point.rays;
       try {
         if (point.hemispherical) {
-          measure_hemispherical_point(client, options, campaign, point, *light, result);
+          measure_hemispherical_point(client, options, campaign, point, *light, result, budget);
         } else {
           devices::InstrumentStatus status;
           const std::uint32_t seed = light->seed;  // a copy: clang 14 cannot capture a structured binding
@@ -323,6 +351,7 @@ RunSummary run_campaign(const Campaign& campaign, const RunOptions& options) {
                                        kMeasureTimeout);
           });
           take_measurement(result, status.result);
+          budget.tracing_s += status.measurement_time_s;
         }
       } catch (const devices::MeasurementFailed& e) {
         result.status = std::string("failed:") + e.what();
@@ -349,21 +378,33 @@ RunSummary run_campaign(const Campaign& campaign, const RunOptions& options) {
         options.progress(progress);
       }
     }
+    journal->sync();  // the last group commit before the outputs
   } catch (const std::exception& e) {
     if (outcome.exit_status == "success") outcome = {"fail", e.what(), 0};
   }
+  if (link) add_link_statistics(budget, link->statistics());
+  link.reset();
+  embedded.reset();
+  budget.journal_appends = journal->statistics().appends;
+  budget.journal_fsyncs = journal->statistics().fsyncs;
+  budget.journal_write_s = journal->statistics().write_s;
+  budget.journal_fsync_s = journal->statistics().fsync_s;
 
   // Outputs always come from the journal on disk: what is there is what was durably measured.
   OutputReport report;
   try {
+    const auto loading = std::chrono::steady_clock::now();
     const JournalContents written = load_journal(journal_path);
-    report = write_outputs(summary.output_directory, campaign, plan, written, outcome);
+    budget.journal_load_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - loading).count();
+    report = write_outputs(summary.output_directory, campaign, plan, written, outcome, &budget);
   } catch (const std::exception& e) {
     if (outcome.exit_status != "fail") throw;
     // The run failed first (a journal write on a full disk, say), and the outputs then failed too,
     // most likely for the same reason: the first failure is the one to report, this one beside it.
     summary.exit_status = outcome.exit_status;
     summary.reason = fmt::format("{}; then the outputs could not be written either: {}", outcome.reason, e.what());
+    budget.update_wall();
+    summary.time_budget = budget;
     return summary;
   }
   summary.plots = report.plots.pngs;
@@ -372,6 +413,8 @@ RunSummary run_campaign(const Campaign& campaign, const RunOptions& options) {
   for (const auto& warning : report.plots.warnings) summary.warnings.push_back(warning);
   summary.exit_status = outcome.exit_status;
   summary.reason = outcome.reason;
+  budget.update_wall();
+  summary.time_budget = budget;
   return summary;
 }
 

@@ -18,6 +18,7 @@
 // value ρ/π · (1 + cos β)/2 (the finite aperture's exact average) and their z-score.
 #include "campaign/campaign.h"
 #include "campaign/plan.h"
+#include "campaign/time_budget.h"
 
 #include <atomic>
 #include <filesystem>
@@ -57,6 +58,7 @@ struct RunSummary {
   std::vector<std::string> warnings;
   std::filesystem::path merl_binary;    // written when the campaign has a merl scan (empty otherwise)
   std::size_t merl_measured_cells = 0;  // of merl::kCellCount (1,458,000)
+  TimeBudget time_budget;               // where this invocation's time went (also in run.jsonl)
 };
 
 // Checks what the plan cannot: the sample SPEC builds, the material exists and covers every

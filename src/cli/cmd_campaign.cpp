@@ -97,6 +97,7 @@ int run(const CampaignOptions& o) {
                            c.name, summary.exit_status, summary.measured, summary.already_done, summary.skipped,
                            summary.failed);
   if (!summary.reason.empty()) std::cout << "reason: " << summary.reason << "\n";
+  std::cout << "time: " << summary.time_budget.text() << "\n";
   const auto& dir = summary.output_directory;
   std::cout << "results: " << (dir / "results.csv").string() << "\nrun record: " << (dir / "run.jsonl").string() << "\n";
   for (const auto& png : summary.plots) std::cout << "plot: " << png.string() << "\n";
