@@ -1,6 +1,6 @@
 # The core libraries, one concept per folder; dependencies point one way:
 #   core <- numerics <- optics <- materials, models <- tracer <- measurement <- cli
-#   io (result files written atomically, plots through gnuplot) serves campaign and the commands.
+#   io (result files written atomically, plots through gnuplot) serves campaign, fit, validation and the commands.
 # Optics knows nothing of meshes or Modbus.
 
 
@@ -16,4 +16,5 @@ add_subdirectory(measurement)
 add_subdirectory(validation)
 add_subdirectory(campaign)
 add_subdirectory(fit)
+add_subdirectory(report)
 add_subdirectory(cli)

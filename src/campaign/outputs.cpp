@@ -1,5 +1,6 @@
 #include "campaign/outputs.h"
 
+#include "campaign/hemisphere_plot.h"
 #include "io/files.h"
 #include "io/gnuplot.h"
 
@@ -17,9 +18,7 @@ namespace gonio::campaign {
 namespace {
 
 using io::gnuplot_quote;
-using io::run_gnuplot;
 using io::write_file_atomically;
-using io::write_text;
 
 double now_unix_s() {
   return std::chrono::duration<double>(std::chrono::system_clock::now().time_since_epoch()).count();
@@ -61,46 +60,6 @@ std::string light_file_stem(const LightPosition& light) {
 
 bool scan_is(const Campaign& campaign, const PlannedPoint& point, const char* type) {
   return campaign.scans[point.scan].type == type;
-}
-
-// A θ-φ heat map: rows θ, columns φ (row-major values, NaN: not measured), cells ± half steps.
-struct HemisphereMap {
-  std::vector<double> theta_deg, phi_deg;
-  std::vector<double> brdf;  // theta_deg.size() × phi_deg.size()
-  double theta_half_step_deg = 0, phi_half_step_deg = 0, theta_max_deg = 90;
-};
-
-// Writes STEM.dat and STEM.gp (log colour scale, light and specular directions marked) and
-// returns the script's name.
-std::string write_hemisphere_map(const std::filesystem::path& directory, const std::string& stem,
-                                 const LightPosition& light, const HemisphereMap& map) {
-  std::string map_data = fmt::format("# {}\n# phi_r_deg theta_r_deg brdf_per_sr (NaN: not measured)\n", light_label(light));
-  for (std::size_t t = 0; t < map.theta_deg.size(); ++t) {
-    for (std::size_t p = 0; p < map.phi_deg.size(); ++p) {
-      const double v = map.brdf[t * map.phi_deg.size() + p];
-      map_data += fmt::format("{} {} {}\n", map.phi_deg[p], map.theta_deg[t], std::isfinite(v) ? fmt::format("{}", v) : "NaN");
-    }
-    map_data += "\n";
-  }
-  write_text(directory / (stem + ".dat"), map_data);
-  write_text(directory / (stem + ".gp"),
-             std::string(io::kGnuplotPngTerminal) + fmt::format("set output \"{}.png\"\n", stem) +
-                 fmt::format("set title {}\n", gnuplot_quote("Hemisphere BRDF — " + light_label(light))) +
-                 "set xlabel \"φ_r (deg)\"\nset ylabel \"θ_r (deg)\"\n"
-                 "set cblabel \"BRDF (1/sr)\"\nset logscale cb\nset format cb \"10^{%L}\"\n"
-                 "set palette defined (0 \"#000004\", 1 \"#3b0f70\", 2 \"#8c2981\", 3 \"#de4968\", 4 \"#fe9f6d\", "
-                 "5 \"#fcfdbf\")\n" +
-                 fmt::format("set xrange [{}:{}]\nset yrange [{}:{}]\nset xtics 45\nset ytics 15\n", -map.phi_half_step_deg,
-                             360.0 - map.phi_half_step_deg, -map.theta_half_step_deg,
-                             map.theta_max_deg + map.theta_half_step_deg) +
-                 fmt::format("set label 1 \"light\" at {},{} point pointtype 6 pointsize 2 lc rgb \"#00c000\" "
-                             "offset 1,1 front tc rgb \"#00c000\"\n",
-                             light.phi_i_deg, light.theta_i_deg) +
-                 fmt::format("set label 2 \"specular\" at {},{} point pointtype 2 pointsize 2 lc rgb \"#00a0ff\" "
-                             "offset 1,1 front tc rgb \"#00a0ff\"\n",
-                             std::fmod(light.phi_i_deg + 180.0, 360.0), light.theta_i_deg) +
-                 fmt::format("plot \"{}.dat\" using 1:2:3 with image notitle\n", stem));
-  return stem + ".gp";
 }
 
 // The journaled hemispherical tally of a finished merl point, or nullptr.
@@ -303,13 +262,22 @@ PlotReport write_plots(const std::filesystem::path& directory, const Plan& plan,
                        const std::map<std::size_t, PointResult>& results) {
   PlotReport report;
   std::filesystem::create_directories(directory);
+  std::vector<io::PlotJob> jobs;
   auto brdf_of = [&](const PlannedPoint& point) -> const PointResult* {
     if (point.skip_reason) return nullptr;
     const auto it = results.find(point.index);
     if (it == results.end() || it->second.status != "ok" || !(it->second.brdf > 0.0)) return nullptr;
     return &it->second;  // plottable on a log axis
   };
-  std::vector<std::string> scripts;
+  // A hemisphere cell's value: NaN where not measured, the reading (0: nothing detected) where measured.
+  auto hemisphere_value = [&](const PlannedPoint& point) {
+    const auto it = point.skip_reason ? results.end() : results.find(point.index);
+    return it == results.end() || it->second.status != "ok" ? std::nan("") : it->second.brdf;
+  };
+  auto plot_hemisphere = [&](const std::string& stem, const LightPosition& light, const HemisphereMap& map) {
+    jobs.push_back(hemisphere_plot(directory, stem, "Hemisphere BRDF — " + light_label(light), map,
+                                   HemisphereMarker{light.theta_i_deg, light.phi_i_deg}));
+  };
 
   // In-plane: one data block per light position (gnuplot `index`).
   std::string data, plot_clauses;
@@ -331,9 +299,7 @@ PlotReport write_plots(const std::filesystem::path& directory, const Plan& plan,
     ++blocks;
   }
   if (blocks > 0) {
-    write_text(directory / "in_plane.dat", data);
-    write_text(directory / "in_plane.gp",
-               std::string(io::kGnuplotPngTerminal) + "set output \"in_plane.png\"\n" +
+    jobs.push_back(io::PlotJob{directory, "in_plane", {{"in_plane.dat", data}},
                    fmt::format("set title {}\n", gnuplot_quote("In-plane BRDF — " + campaign.name + " (" +
                                                                campaign.sample.spec + ", " +
                                                                campaign.sample.material + ")")) +
@@ -341,12 +307,10 @@ PlotReport write_plots(const std::filesystem::path& directory, const Plan& plan,
                    "set ylabel \"BRDF (1/sr)\"\n"
                    "set logscale y\nset format y \"10^{%L}\"\nset grid\nset xrange [-90:90]\nset xtics 15\n"
                    "set key bottom center box opaque\n" +  // the lobes' peaks are at the top
-                   plot_clauses + "\n");
-    scripts.push_back("in_plane.gp");
-    report.pngs.push_back(directory / "in_plane.png");
+                   plot_clauses + "\n"});
   }
 
-  // Hemisphere maps: a θ-φ heat map per light position (θ rows, φ columns; θr = 0 fills its row).
+  // Hemisphere maps: a polar map per light position (θr = 0 fills the centre disc).
   for (const LightPosition& light : plan.light_positions) {
     std::vector<const PlannedPoint*> points;
     for (std::size_t index : light.points)
@@ -357,8 +321,7 @@ PlotReport write_plots(const std::filesystem::path& directory, const Plan& plan,
     std::map<std::pair<double, double>, double> value;  // (θ, φ) → BRDF, NaN if none
     double normal_value = std::nan("");
     for (const PlannedPoint* point : points) {
-      const PointResult* result = brdf_of(*point);
-      const double v = result ? result->brdf : std::nan("");
+      const double v = hemisphere_value(*point);
       if (point->geometry.theta_r_deg == 0.0) {
         normal_value = v;
       } else {
@@ -374,13 +337,11 @@ PlotReport write_plots(const std::filesystem::path& directory, const Plan& plan,
     for (double theta : thetas)
       for (double phi : phis) {
         const auto it = value.find({theta, phi});
-        map.brdf.push_back(theta == 0.0 ? normal_value : (it == value.end() ? std::nan("") : it->second));
+        map.brdf_per_sr.push_back(theta == 0.0 ? normal_value : (it == value.end() ? std::nan("") : it->second));
       }
     map.theta_half_step_deg = scan.theta_r_step_deg / 2.0;
     map.phi_half_step_deg = scan.phi_r_step_deg / 2.0;
-    map.theta_max_deg = scan.theta_r_max_deg;
-    scripts.push_back(write_hemisphere_map(directory, "hemisphere_" + light_file_stem(light), light, map));
-    report.pngs.push_back(directory / ("hemisphere_" + light_file_stem(light) + ".png"));
+    plot_hemisphere("hemisphere_" + light_file_stem(light), light, map);
   }
   // The merl scan's tallies: one map per light position, the tally's bins at their centres.
   for (const LightPosition& light : plan.light_positions) {
@@ -393,26 +354,16 @@ PlotReport write_plots(const std::filesystem::path& directory, const Plan& plan,
       const int theta_bins = (*tally)["theta_bins"].get<int>(), phi_bins = (*tally)["phi_bins"].get<int>();
       for (int t = 0; t < theta_bins; ++t) map.theta_deg.push_back((t + 0.5) * 90.0 / theta_bins);
       for (int p = 0; p < phi_bins; ++p) map.phi_deg.push_back((p + 0.5) * 360.0 / phi_bins);
-      for (const auto& v : (*tally)["brdf"]) map.brdf.push_back(v.is_number() && v.get<double>() > 0.0 ? v.get<double>() : std::nan(""));
+      for (const auto& v : (*tally)["brdf"]) map.brdf_per_sr.push_back(v.is_number() ? v.get<double>() : std::nan(""));
       map.theta_half_step_deg = 45.0 / theta_bins;
       map.phi_half_step_deg = 180.0 / phi_bins;
-      map.theta_max_deg = map.theta_deg.back();
-      const std::string stem = "merl_hemisphere_" + light_file_stem(light);
-      scripts.push_back(write_hemisphere_map(directory, stem, light, map));
-      report.pngs.push_back(directory / (stem + ".png"));
+      plot_hemisphere("merl_hemisphere_" + light_file_stem(light), light, map);
     }
   }
 
-  for (const std::string& script : scripts) {
-    const std::string warning = run_gnuplot(directory, script);
-    if (!warning.empty()) {
-      report.warnings.push_back(warning);
-      if (warning.rfind("gnuplot could not be started", 0) == 0) {
-        report.pngs.clear();
-        break;  // no gnuplot at all: one warning is enough
-      }
-    }
-  }
+  const std::vector<io::PlotStatus> statuses = io::render_all(jobs);
+  report.pngs = io::rendered_pngs(statuses);
+  report.warnings = io::plot_warnings(statuses);
   return report;
 }
 

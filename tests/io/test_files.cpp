@@ -1,6 +1,5 @@
-// Result files are replaced whole or not at all; gnuplot scripts quote what they are given.
+// Result files are replaced whole or not at all; a child's output is quoted by its last lines.
 #include "io/files.h"
-#include "io/gnuplot.h"
 
 #include <gtest/gtest.h>
 
@@ -48,15 +47,11 @@ TEST_F(FilesTest, WritesIntoAMissingDirectoryFailNamingTheFile) {
   EXPECT_THROW(write_text(file, "x"), std::runtime_error);
 }
 
-TEST(GnuplotTest, QuotesEscapeQuotesAndBackslashes) {
-  EXPECT_EQ(gnuplot_quote("a \"b\" \\c"), "\"a \\\"b\\\" \\\\c\"");
-}
-
-TEST_F(FilesTest, AFailingScriptIsAWarningNamingTheScript) {
-  write_text(directory_ / "bad.gp", "this is not gnuplot\n");
-  const std::string warning = run_gnuplot(directory_, "bad.gp");
-  EXPECT_FALSE(warning.empty());
-  EXPECT_NE(warning.find("bad.gp"), std::string::npos) << warning;
+TEST(LastLinesTest, KeepsTheLastLinesWithoutTheTrailingNewline) {
+  EXPECT_EQ(last_lines("a\nb\nc\nd\n", 2), "c\nd");
+  EXPECT_EQ(last_lines("a\nb", 5), "a\nb");
+  EXPECT_EQ(last_lines("", 3), "");
+  EXPECT_EQ(last_lines("one line\n\n\n", 1), "one line");
 }
 
 }  // namespace
