@@ -1,1 +1,1 @@
-gonio_library(gonio_campaign DEPS gonio_core gonio_io gonio_numerics tomlplusplus::tomlplusplus nlohmann_json::nlohmann_json fmt::fmt gonio_devices gonio_detector gonio_geometry gonio_materials)
+gonio_library(gonio_campaign DEPS gonio_core gonio_io gonio_numerics tomlplusplus::tomlplusplus nlohmann_json::nlohmann_json fmt::fmt gonio_devices gonio_detector gonio_geometry gonio_materials TBB::tbb)

@@ -388,7 +388,7 @@ Scan read_scan(const Reader& reader, const toml::node& node, std::size_t number,
     s.margin_deg = reader.optional_number(table, "margin", {0.0, 45.0, false, false}).value_or(s.margin_deg);
     scan.definition = s;
   } else if (scan.type == "merl") {
-    reader.check_keys(table, with_light({"theta_o_bins", "phi_o_bins"}), where);
+    reader.check_keys(table, with_light({"theta_o_bins", "phi_o_bins", "hemisphere_plots"}), where);
     const std::string kind = sample.spec.substr(0, sample.spec.find(':'));
     if (geometry::is_anisotropic_kind(kind))
       reader.fail(type_node, fmt::format("a merl scan needs an isotropic sample, and '{}' (the sample spec at line {}) "
@@ -401,6 +401,10 @@ Scan read_scan(const Reader& reader, const toml::node& node, std::size_t number,
     const toml::node* phi_bins = table.get("phi_o_bins");
     if (theta_bins) s.theta_o_bins = int(reader.integer(*theta_bins, "theta_o_bins", 1, devices::tally::max_theta_bins));
     if (phi_bins) s.phi_o_bins = int(reader.integer(*phi_bins, "phi_o_bins", 1, devices::tally::max_phi_bins));
+    if (const toml::node* plots = table.get("hemisphere_plots")) {
+      if (!plots->as_boolean()) reader.fail(*plots, "'hemisphere_plots' of a merl scan must be true or false");
+      s.hemisphere_plots = plots->as_boolean()->get();
+    }
     if (s.theta_o_bins * s.phi_o_bins > devices::tally::max_cells)
       reader.fail(theta_bins ? *theta_bins : phi_bins ? *phi_bins : node,
                   fmt::format("theta_o_bins x phi_o_bins = {} x {} = {} cells, more than the instrument's tally "

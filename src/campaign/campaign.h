@@ -103,6 +103,7 @@ struct MerlScan {
   int theta_o_bins = 45;  // 2° bins
   int phi_o_bins = 90;    // 4° bins
   std::array<double, 3> channel_wavelengths_nm{};  // R, G, B
+  bool hemisphere_plots = false;  // a polar map per light position (one gnuplot run each): on request
 };
 
 struct Scan {

@@ -5,6 +5,8 @@
 #include "io/files.h"
 
 #include <fmt/format.h>
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
 
 #include <algorithm>
 #include <cmath>
@@ -117,10 +119,12 @@ MerlTable MerlTable::from_samples(const std::vector<Sample>& samples) {
 
 MerlTable MerlTable::from_function(const BrdfFunction& brdf) {
   MerlTable table;
-  for (std::size_t cell = 0; cell < kCellCount; ++cell) {
-    const auto [wi, wo] = directions_from_half_diff(cell_centre(cell));
-    if (const std::optional<Rgb> value = brdf(wi, wo)) table.set_brdf(cell, *value);
-  }
+  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, kCellCount), [&](const tbb::blocked_range<std::size_t>& cells) {
+    for (std::size_t cell = cells.begin(); cell != cells.end(); ++cell) {
+      const auto [wi, wo] = directions_from_half_diff(cell_centre(cell));
+      if (const std::optional<Rgb> value = brdf(wi, wo)) table.set_brdf(cell, *value);
+    }
+  });
   return table;
 }
 
@@ -179,44 +183,49 @@ double TabulatedIsotropicBrdf::at(std::size_t node, int theta_o_bin, int phi_o_b
 }
 
 double TabulatedIsotropicBrdf::operator()(const glm::dvec3& wi, const glm::dvec3& wo) const {
+  return evaluate(stencil(wi, wo));
+}
+
+TabulatedIsotropicBrdf::Stencil TabulatedIsotropicBrdf::stencil(const glm::dvec3& wi, const glm::dvec3& wo) const {
   const double theta_i = degrees_from_radians(theta_of(wi));
   const double theta_o = std::clamp(degrees_from_radians(theta_of(wo)), 0.0, 90.0);
   double phi_o = degrees_from_radians(phi_of(wo) - (theta_i > 0.0 ? phi_of(wi) : 0.0));  // light at φi = 0
   phi_o = std::fmod(phi_o + 720.0, 360.0);
 
-  // Linear weights between neighbours, clamped at the ends: (lower index, upper index, upper weight).
-  struct Bracket {
-    int lo, hi;
-    double t;
-  };
+  // Linear weights between neighbours, clamped at the ends.
   auto clamp_bracket = [](double x, int count) {  // x in index units of bin centres (0 … count − 1)
     if (x <= 0.0) return Bracket{0, 0, 0.0};
     if (x >= count - 1) return Bracket{count - 1, count - 1, 0.0};
     const int lo = int(std::floor(x));
     return Bracket{lo, lo + 1, x - lo};
   };
-  Bracket node{0, 0, 0.0};
+  Stencil stencil;
   const auto& nodes = theta_i_nodes_deg_;
   if (theta_i >= nodes.back()) {
-    node = {int(nodes.size()) - 1, int(nodes.size()) - 1, 0.0};
+    stencil.node = {int(nodes.size()) - 1, int(nodes.size()) - 1, 0.0};
   } else if (theta_i > nodes.front()) {
     const int hi = int(std::upper_bound(nodes.begin(), nodes.end(), theta_i) - nodes.begin());
-    node = {hi - 1, hi, (theta_i - nodes[std::size_t(hi - 1)]) / (nodes[std::size_t(hi)] - nodes[std::size_t(hi - 1)])};
+    stencil.node = {hi - 1, hi, (theta_i - nodes[std::size_t(hi - 1)]) / (nodes[std::size_t(hi)] - nodes[std::size_t(hi - 1)])};
   }
-  const Bracket theta_bin = clamp_bracket(theta_o / (90.0 / theta_o_bins_) - 0.5, theta_o_bins_);
+  stencil.theta_bin = clamp_bracket(theta_o / (90.0 / theta_o_bins_) - 0.5, theta_o_bins_);
   const double phi_x = phi_o / (360.0 / phi_o_bins_) - 0.5;  // periodic
   const int phi_lo = int(std::floor(phi_x));
-  const double phi_t = phi_x - phi_lo;
-  const int phi_bins[2] = {(phi_lo % phi_o_bins_ + phi_o_bins_) % phi_o_bins_, ((phi_lo + 1) % phi_o_bins_ + phi_o_bins_) % phi_o_bins_};
+  stencil.phi_bin = {(phi_lo % phi_o_bins_ + phi_o_bins_) % phi_o_bins_,
+                     ((phi_lo + 1) % phi_o_bins_ + phi_o_bins_) % phi_o_bins_, phi_x - phi_lo};
+  return stencil;
+}
 
+double TabulatedIsotropicBrdf::evaluate(const Stencil& stencil) const {
+  const auto& [node, theta_bin, phi_bin] = stencil;
   double sum = 0.0, weight_sum = 0.0;
   for (int a = 0; a < 2; ++a)
     for (int b = 0; b < 2; ++b)
       for (int c = 0; c < 2; ++c) {
         const double weight = (a ? node.t : 1.0 - node.t) * (b ? theta_bin.t : 1.0 - theta_bin.t) *
-                              (c ? phi_t : 1.0 - phi_t);
+                              (c ? phi_bin.t : 1.0 - phi_bin.t);
         if (weight == 0.0) continue;
-        const double value = at(std::size_t(a ? node.hi : node.lo), b ? theta_bin.hi : theta_bin.lo, phi_bins[c]);
+        const double value = at(std::size_t(a ? node.hi : node.lo), b ? theta_bin.hi : theta_bin.lo,
+                                c ? phi_bin.hi : phi_bin.lo);
         if (!std::isfinite(value)) continue;
         sum += weight * value;
         weight_sum += weight;
@@ -226,8 +235,16 @@ double TabulatedIsotropicBrdf::operator()(const glm::dvec3& wi, const glm::dvec3
 
 MerlTable merl_from_tallies(const TabulatedIsotropicBrdf& red, const TabulatedIsotropicBrdf& green,
                             const TabulatedIsotropicBrdf& blue) {
+  // The channels of a scan share one grid: one stencil serves all three.
+  const bool one_grid = red.same_grid(green) && red.same_grid(blue);
   return MerlTable::from_function([&](const glm::dvec3& wi, const glm::dvec3& wo) -> std::optional<Rgb> {
-    const Rgb value{red(wi, wo), green(wi, wo), blue(wi, wo)};
+    Rgb value;
+    if (one_grid) {
+      const TabulatedIsotropicBrdf::Stencil stencil = red.stencil(wi, wo);
+      value = {red.evaluate(stencil), green.evaluate(stencil), blue.evaluate(stencil)};
+    } else {
+      value = {red(wi, wo), green(wi, wo), blue(wi, wo)};
+    }
     if (!std::all_of(value.begin(), value.end(), [](double v) { return std::isfinite(v); })) return std::nullopt;
     return value;
   });

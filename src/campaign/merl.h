@@ -69,7 +69,8 @@ class MerlTable {
   // `brdf(ωi, ωo)` at every cell centre (directions as directions_from_half_diff(cell_centre)
   // gives them: one may lie below the horizon near grazing cells, and the callback decides what to
   // return there); nullopt marks the cell unmeasured. This is how the `merl` preset fills the table
-  // densely, from a TabulatedIsotropicBrdf per channel.
+  // densely, from a TabulatedIsotropicBrdf per channel. Cells are filled in parallel: `brdf` is
+  // called from several threads at once (each cell's value depends on that cell alone).
   using BrdfFunction = std::function<std::optional<Rgb>(const glm::dvec3& wi, const glm::dvec3& wo)>;
   static MerlTable from_function(const BrdfFunction& brdf);
 
@@ -101,8 +102,24 @@ class TabulatedIsotropicBrdf {
   int theta_o_bins() const { return theta_o_bins_; }
   int phi_o_bins() const { return phi_o_bins_; }
 
-  // Interpolated BRDF, or NaN where no tally contributes.
+  // Interpolated BRDF, or NaN where no tally contributes: evaluate(stencil(wi, wo)).
   double operator()(const glm::dvec3& wi, const glm::dvec3& wo) const;
+
+  // Where (ωi, ωo) falls in the table: the neighbours in θi, θo and φo and the weight of the upper
+  // one of each. It depends on the grid only, so tables of one grid (the channels of a scan) share it.
+  struct Bracket {
+    int lo = 0, hi = 0;
+    double t = 0.0;
+  };
+  struct Stencil {
+    Bracket node, theta_bin, phi_bin;
+  };
+  Stencil stencil(const glm::dvec3& wi, const glm::dvec3& wo) const;
+  double evaluate(const Stencil& stencil) const;
+  bool same_grid(const TabulatedIsotropicBrdf& other) const {
+    return theta_i_nodes_deg_ == other.theta_i_nodes_deg_ && theta_o_bins_ == other.theta_o_bins_ &&
+           phi_o_bins_ == other.phi_o_bins_;
+  }
 
  private:
   std::vector<double> theta_i_nodes_deg_;  // ascending

@@ -343,11 +343,14 @@ PlotReport write_plots(const std::filesystem::path& directory, const Plan& plan,
     map.phi_half_step_deg = scan.phi_r_step_deg / 2.0;
     plot_hemisphere("hemisphere_" + light_file_stem(light), light, map);
   }
-  // The merl scan's tallies: one map per light position, the tally's bins at their centres.
+  // The merl scan's tallies, if asked for (hemisphere_plots): one map per light position, the
+  // tally's bins at their centres.
   for (const LightPosition& light : plan.light_positions) {
     for (std::size_t index : light.points) {
       const PlannedPoint& point = plan.points[index];
-      if (!scan_is(campaign, point, "merl")) continue;
+      if (!scan_is(campaign, point, "merl") ||
+          !std::get<MerlScan>(campaign.scans[point.scan].definition).hemisphere_plots)
+        continue;
       const nlohmann::json* tally = hemisphere_tally_of(point, results);
       if (!tally) continue;
       HemisphereMap map;

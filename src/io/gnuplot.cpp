@@ -4,12 +4,15 @@
 
 #include <fmt/format.h>
 
+#include <algorithm>
+#include <atomic>
 #include <cerrno>
 #include <cstring>
 #include <fstream>
 #include <mutex>
 #include <spawn.h>
 #include <sys/wait.h>
+#include <thread>
 #include <unistd.h>
 
 extern char** environ;
@@ -128,18 +131,30 @@ PlotStatus render(const PlotJob& job, const std::string& gnuplot) {
 }
 
 std::vector<PlotStatus> render_all(const std::vector<PlotJob>& jobs, const std::string& gnuplot) {
-  std::vector<PlotStatus> statuses;
-  for (const PlotJob& job : jobs) {
-    if (statuses.empty() || statuses.back().outcome != PlotOutcome::gnuplot_missing) {
-      statuses.push_back(render(job, gnuplot));
-      continue;
+  std::vector<PlotStatus> statuses(jobs.size());
+  if (jobs.empty()) return statuses;
+  // The first job alone tells whether gnuplot starts at all.
+  statuses[0] = render(jobs[0], gnuplot);
+  if (statuses[0].outcome == PlotOutcome::gnuplot_missing) {
+    for (std::size_t k = 1; k < jobs.size(); ++k) {
+      write_plot_files(jobs[k]);  // the files still let the user plot by hand
+      statuses[k] = statuses[0];
+      statuses[k].png = jobs[k].png_path();
+      statuses[k].script = jobs[k].script_path();
     }
-    write_plot_files(job);  // gnuplot is missing: the files still let the user plot by hand
-    PlotStatus missing = statuses.back();
-    missing.png = job.png_path();
-    missing.script = job.script_path();
-    statuses.push_back(missing);
+    return statuses;
   }
+  // The rest at once, a gnuplot per core: jobs touch only their own files, and each status goes
+  // to its job's slot, so the report is in job order whatever finished first.
+  std::atomic<std::size_t> next{1};
+  const auto work = [&] {
+    for (std::size_t k = next++; k < jobs.size(); k = next++) statuses[k] = render(jobs[k], gnuplot);
+  };
+  const std::size_t workers = std::min<std::size_t>(std::max(1u, std::thread::hardware_concurrency()), jobs.size() - 1);
+  std::vector<std::thread> threads;
+  for (std::size_t w = 1; w < workers; ++w) threads.emplace_back(work);
+  work();
+  for (std::thread& thread : threads) thread.join();
   return statuses;
 }
 

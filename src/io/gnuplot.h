@@ -59,8 +59,9 @@ void write_plot_files(const PlotJob& job);
 // DIRECTORY/gnuplot.log.
 PlotStatus render(const PlotJob& job, const std::string& gnuplot = kGnuplotProgram);
 
-// Renders the jobs in order. Once gnuplot is found missing the remaining jobs have their files
-// written but are not run (each is reported missing).
+// Renders the jobs, the first alone, the rest in parallel (one gnuplot per core); the statuses are
+// in job order. When the first finds gnuplot missing the others have their files written but are
+// not run (each is reported missing).
 std::vector<PlotStatus> render_all(const std::vector<PlotJob>& jobs, const std::string& gnuplot = kGnuplotProgram);
 
 // The PNGs rendered, in job order.

@@ -41,7 +41,7 @@ fs::path write_merl_campaign(const fs::path& dir, double time_scale, const std::
                       << "[instrument]\ntime_scale = " << time_scale << "\nbeam_divergence_deg = 0.25\n"
                       << "beam_spot_diameter_mm = 2.0\n"
                       << "[[scan]]\ntype = \"merl\"\ntheta_i = { start = 0, stop = 80, step = 20 }\n"
-                         "theta_o_bins = 18\nphi_o_bins = 36\n";
+                         "theta_o_bins = 18\nphi_o_bins = 36\nhemisphere_plots = true\n";
   return file;
 }
 
