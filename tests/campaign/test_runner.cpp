@@ -1,5 +1,6 @@
 // The campaign runner end to end: the embedded instrument over real Modbus TCP, SIGKILL then
 // --resume, and the remote mode against `gonio serve`.
+#include "campaign/journal.h"
 #include "campaign/runner.h"
 #include "common/scratch_files.h"
 
@@ -10,6 +11,7 @@
 #include <algorithm>
 #include <chrono>
 #include <fstream>
+#include <random>
 #include <regex>
 #include <sstream>
 #include <sys/wait.h>
@@ -223,4 +225,60 @@ TEST(CampaignRunner, LostInstrumentFailsCleanlyAndResumes) {
   ASSERT_EQ(resumed, 0);
   EXPECT_GT(count_lines(out / "journal.jsonl"), journaled);
   EXPECT_EQ(read_file(out / "results.csv").find("failed:"), std::string::npos);
+}
+
+// The journal's group commit (journal.h): a SIGKILL at any moment loses no written point and
+// repeats none, and a power loss, which can cost the points after the last fsync, costs nothing
+// but their time: resumed, they are measured again with the same seeds. Killed at moments drawn
+// at random (printed, so a failure can be replayed), then a tail cut off as a power loss would;
+// every resume must end in the bytes of the uninterrupted run.
+TEST(CampaignRunner, KillsAtRandomMomentsAndALostTailResumeToTheSameBytes) {
+  const fs::path dir = fresh_directory("random-kills");
+  const fs::path file = write_campaign(dir, 0);
+  ASSERT_EQ(run_gonio({"campaign", file.string(), "--out", (dir / "whole").string()}), 0);
+  const auto points_of = [](const fs::path& journal) {
+    JournalContents contents = load_journal(journal);
+    std::string text;
+    for (auto& [index, result] : contents.results) {
+      result.time_unix_s = 0.0;
+      text += to_json(result).dump() + "\n";
+    }
+    return text;
+  };
+
+  const fs::path out = dir / "killed";
+  std::random_device seed_source;
+  std::mt19937 random(seed_source());
+  bool started = false;
+  std::string kills;  // the moments drawn, for the failure message
+  for (int kill_number = 0; kill_number < 3; ++kill_number) {
+    const int delay_ms = std::uniform_int_distribution<int>(50, 600)(random);
+    std::vector<const char*> argv{GONIO_BINARY, "campaign", file.c_str(), "--out", out.c_str()};
+    if (started) argv.push_back("--resume");
+    argv.push_back(nullptr);
+    const pid_t child = fork();
+    if (child == 0) {
+      execv(GONIO_BINARY, const_cast<char* const*>(argv.data()));
+      _exit(127);
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(delay_ms));
+    kill(child, SIGKILL);
+    waitpid(child, nullptr, 0);
+    started = started || fs::exists(out / "journal.jsonl");
+    kills += " " + std::to_string(delay_ms) + " ms";
+  }
+  ASSERT_TRUE(started) << "no run lived long enough to create its journal";
+  // A power loss: the points written after the last fsync are gone (their lines, whole).
+  const std::string journal = read_file(out / "journal.jsonl");
+  std::size_t keep = journal.size();
+  for (int line = 0; line < 3 && keep > 0; ++line) {
+    const std::size_t previous = journal.rfind('\n', keep - 2);
+    if (previous == std::string::npos) break;  // keep the header
+    keep = previous + 1;
+  }
+  fs::resize_file(out / "journal.jsonl", keep);
+
+  ASSERT_EQ(run_gonio({"campaign", file.string(), "--out", out.string(), "--resume"}), 0);
+  EXPECT_EQ(read_file(out / "results.csv"), read_file(dir / "whole" / "results.csv")) << "killed after" << kills;
+  EXPECT_EQ(points_of(out / "journal.jsonl"), points_of(dir / "whole" / "journal.jsonl")) << "killed after" << kills;
 }
