@@ -54,10 +54,24 @@ int dry_run(const campaign::Campaign& c) {
   std::cout << fmt::format("{}: {} points ({} to measure, {} skipped), {} light positions\n", c.file.string(),
                            plan.points.size(), plan.measured_count(), plan.skipped_count(), plan.light_positions.size());
   for (const auto& [reason, count] : plan.skip_reasons()) std::cout << fmt::format("  skipped {}: {}\n", count, reason);
+  // The link, as the time budget of a run measures it: requests per point (a detector point: seed,
+  // MOVE block, MEASURE and about two status polls each for motion and result; a hemispherical one
+  // adds its tally in reads of 62 cells per plane) at an assumed loopback round trip.
+  constexpr double kAssumedRequestS = 100e-6;
+  std::size_t requests = 0;
+  for (const campaign::PlannedPoint& point : plan.points) {
+    if (point.skip_reason) continue;
+    requests += 7;
+    if (point.hemispherical) {
+      const auto& scan = std::get<campaign::MerlScan>(c.scans[point.scan].definition);
+      requests += 1 + 2 * std::size_t((scan.theta_o_bins * scan.phi_o_bins + 61) / 62);
+    }
+  }
+  const double link_s = double(requests) * kAssumedRequestS;
   std::cout << fmt::format("estimated duration: {:.0f} s ({:.0f} s motion at time scale {}, {:.0f} s tracing at an "
-                           "assumed {:.1e} rays/s)\n",
-                           estimate.total_s(), estimate.motion_s, c.instrument.time_scale, estimate.exposure_s,
-                           kAssumedRaysPerSecond);
+                           "assumed {:.1e} rays/s, {:.1f} s for ~{} Modbus requests at an assumed {:.1f} ms)\n",
+                           estimate.total_s() + link_s, estimate.motion_s, c.instrument.time_scale, estimate.exposure_s,
+                           kAssumedRaysPerSecond, link_s, requests, kAssumedRequestS * 1e3);
   return 0;
 }
 

@@ -13,3 +13,10 @@ set_tests_properties(load_modbus PROPERTIES LABELS bench TIMEOUT 600)
 add_test(NAME soak_modbus COMMAND load_modbus $<TARGET_FILE:gonio> ${GONIO_SOURCE_DIR}/tests/campaign/small.toml
          --soak-seconds 600)
 set_tests_properties(soak_modbus PROPERTIES LABELS "bench;slow" TIMEOUT 900)
+
+# Where a campaign's time goes against its goals (src/campaign/README.md, "Speed"): the quickstart
+# embedded and over `gonio serve`, merl-gold at 100k rays; prints each run's time budget.
+add_executable(bench_campaign bench_campaign.cpp)
+target_link_libraries(bench_campaign PRIVATE gonio_campaign fmt::fmt)
+add_test(NAME bench_campaign COMMAND bench_campaign $<TARGET_FILE:gonio> ${GONIO_SOURCE_DIR})
+set_tests_properties(bench_campaign PROPERTIES LABELS bench TIMEOUT 900)
