@@ -56,7 +56,8 @@ void SimulatedClock::set_scale(double time_scale) {
   scale_ = time_scale;
 }
 
-Instrument::Instrument(InstrumentConfig config, std::unique_ptr<MeasurementBackend> backend, double backend_build_time_s)
+Instrument::Instrument(InstrumentConfig config, std::unique_ptr<MeasurementBackend> backend,
+                       double backend_build_time_s)
     : config_(std::move(config)),
       backend_(std::move(backend)),
       backend_build_time_s_(backend_build_time_s),

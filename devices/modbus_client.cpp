@@ -316,7 +316,8 @@ InstrumentStatus InstrumentClient::move_with_settings(const Pose& pose, const De
     const auto w = encode_f32(static_cast<float>(deg));
     words.insert(words.end(), w.begin(), w.end());
   }
-  for (auto w : {encode_u32(settings.rays_per_exposure), encode_f32(static_cast<float>(settings.aperture_half_angle_deg))})
+  for (auto w : {encode_u32(settings.rays_per_exposure),
+                 encode_f32(static_cast<float>(settings.aperture_half_angle_deg))})
     words.insert(words.end(), w.begin(), w.end());
   static_assert(holding::light_theta_target.address == 0 && holding::command.address == 16,
                 "the move block is holding 0-16: targets, detector settings, then the command");
@@ -331,8 +332,8 @@ InstrumentStatus InstrumentClient::measure_at(const Pose& pose, const DetectorSe
   return run_measurement(Command::measure, in_position.measurement_count, timeout);
 }
 
-HemisphereGrid InstrumentClient::measure_hemisphere_at(const Pose& pose, const DetectorSettings& settings,
-                                                       int theta_bins, int phi_bins, std::chrono::milliseconds timeout) {
+HemisphereGrid InstrumentClient::measure_hemisphere_at(const Pose& pose, const DetectorSettings& settings, int theta_bins,
+                                                       int phi_bins, std::chrono::milliseconds timeout) {
   static_assert(holding::hemisphere_theta_bins.address == holding::measurement_seed.address + 2 &&
                     holding::hemisphere_phi_bins.address == holding::measurement_seed.address + 3,
                 "seed and grid are one block, holding 19-22");
@@ -366,7 +367,8 @@ HemisphereGrid InstrumentClient::read_tally_planes(const InstrumentStatus& statu
   return grid;
 }
 
-InstrumentStatus InstrumentClient::run_measurement(Command cmd, std::uint32_t before, std::chrono::milliseconds timeout) {
+InstrumentStatus InstrumentClient::run_measurement(Command cmd, std::uint32_t before,
+                                                   std::chrono::milliseconds timeout) {
   command(cmd);
   const InstrumentStatus s = wait_until(
       [before](const InstrumentStatus& s) { return !s.measuring() && (s.measurement_count != before || s.alarmed()); },

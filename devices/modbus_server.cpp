@@ -26,7 +26,8 @@ std::uint16_t be16(const std::uint8_t* p) { return static_cast<std::uint16_t>((p
 
 // The instrument with its backend, timing the backend's construction (the tracer builds its scene
 // there) for the backend_build_time_us register.
-std::unique_ptr<Instrument> make_timed_instrument(const InstrumentConfig& config, const MeasurementBackendFactory& factory) {
+std::unique_ptr<Instrument> make_timed_instrument(const InstrumentConfig& config,
+                                                  const MeasurementBackendFactory& factory) {
   const auto started = std::chrono::steady_clock::now();
   auto backend = factory(config);
   const double build_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();

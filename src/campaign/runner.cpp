@@ -155,8 +155,8 @@ void measure_hemispherical_point(devices::InstrumentClient& client, const RunOpt
   with_reconnect(client, options, [&] {
     grid = client.measure_hemisphere_at(
         hemispherical_pose(point.geometry, client.read_status(), campaign.instrument.guard_angle_deg),
-        {point.geometry.wavelength_nm, static_cast<std::uint32_t>(point.rays), campaign.instrument.detector_aperture_deg,
-         light.seed},
+        {point.geometry.wavelength_nm, static_cast<std::uint32_t>(point.rays),
+         campaign.instrument.detector_aperture_deg, light.seed},
         scan.theta_o_bins, scan.phi_o_bins, kMeasureTimeout);
   });
   budget.tracing_s += grid.status.measurement_time_s;

@@ -39,7 +39,8 @@ std::string read_text(const fs::path& file) {
 }
 
 // A copy of a shipped campaign with some `key = value` lines replaced.
-fs::path variant(const fs::path& source, const fs::path& target, const std::vector<std::pair<std::string, std::string>>& keys) {
+fs::path variant(const fs::path& source, const fs::path& target,
+                 const std::vector<std::pair<std::string, std::string>>& keys) {
   std::string text = read_text(source);
   for (const auto& [key, value] : keys)
     text = std::regex_replace(text, std::regex("(^|\n)" + key + " = [^\n]*"), "$1" + key + " = " + value);
@@ -68,7 +69,8 @@ void print_budget(const std::string& name, const RunSummary& summary) {
 
 double per_point_overhead_ms(const RunSummary& s) {
   const TimeBudget& b = s.time_budget;
-  return 1e3 * (b.link_overhead_s() + b.journal_write_s + b.journal_fsync_s) / double(std::max<std::size_t>(s.measured, 1));
+  const double overhead_s = b.link_overhead_s() + b.journal_write_s + b.journal_fsync_s;
+  return 1e3 * overhead_s / double(std::max<std::size_t>(s.measured, 1));
 }
 
 // `gonio serve` with the quickstart's sample, at time scale 0; returns its pid and port.
@@ -123,7 +125,8 @@ int main(int argc, char** argv) {
   waitpid(server, nullptr, 0);
   print_budget("quickstart, gonio serve, time scale 0", served);
   ok = ok && served.exit_status == "success";
-  const bool same = read_text(dir / "quickstart-embedded" / "results.csv") == read_text(dir / "quickstart-served" / "results.csv");
+  const bool same =
+      read_text(dir / "quickstart-embedded" / "results.csv") == read_text(dir / "quickstart-served" / "results.csv");
   std::printf("  embedded and served results.csv %s\n", same ? "byte-identical" : "DIFFER");
   ok = ok && same;
 

@@ -40,7 +40,10 @@ TEST(GoldenOutputs, SmallCampaignGivesThePinnedBytes) {
   const RunSummary summary = run_campaign(campaign, options);
   ASSERT_EQ(summary.exit_status, "success") << summary.reason;
 
-  EXPECT_EQ(sha256_hex(gonio::testing::read_file(dir / "results.csv")), "f6d704f822725e1971b32308a0858a610dd8946baa9e04f25ca1db17971be5f5");
-  EXPECT_EQ(sha256_hex(journal_without_times(dir / "journal.jsonl")), "ad694558ad7a96d3887874e5f99026829440a4db19102b25daa32c33c924e7df");
-  EXPECT_EQ(sha256_hex(gonio::testing::read_file(dir / "merl.binary")), "35d3e81d5ca885b5949fc8944c917493fb2808180d85886ffe025dd25394143d");
+  EXPECT_EQ(sha256_hex(gonio::testing::read_file(dir / "results.csv")),
+            "f6d704f822725e1971b32308a0858a610dd8946baa9e04f25ca1db17971be5f5");
+  EXPECT_EQ(sha256_hex(journal_without_times(dir / "journal.jsonl")),
+            "ad694558ad7a96d3887874e5f99026829440a4db19102b25daa32c33c924e7df");
+  EXPECT_EQ(sha256_hex(gonio::testing::read_file(dir / "merl.binary")),
+            "35d3e81d5ca885b5949fc8944c917493fb2808180d85886ffe025dd25394143d");
 }
