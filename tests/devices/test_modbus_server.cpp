@@ -508,3 +508,42 @@ TEST(ModbusServer, BackendWithoutHemisphericalDetectorRaisesAlarm4) {
   EXPECT_THROW(client.measure_hemisphere(4, 4, 2s), MeasurementFailed);
   EXPECT_EQ(client.read_status().alarm, AlarmCode::measurement_failed);
 }
+
+// A point in the fewest requests: measure_at writes the seed, then targets, detector settings and
+// MOVE as one block, and needs no read of its own for the count it waits on; every setting lands.
+// The instrument reports the backend's time for the result (a 30 ms backend: at least 30 000 µs).
+TEST(ModbusServer, MeasureAtSetsEverythingInFewRequestsAndReportsTheBackendTime) {
+  RunningServer s(test_config(0.0), loopback_options(), lambertian_factory(30ms));
+  InstrumentClient client(s.endpoint());
+  client.home(2s);
+  const std::uint64_t before = client.statistics().requests;
+  const InstrumentStatus st = client.measure_at({30, 0, 45, 180, 0}, {600.0, 1234, 1.5, 77}, 2s);
+  // Seed, move block, MEASURE: 3 writes; then the status polls (at least one for the move and one
+  // per poll while the backend sleeps, which the backoff keeps to a few).
+  const std::uint64_t requests = client.statistics().requests - before;
+  EXPECT_GE(requests, 5u);
+  EXPECT_LE(requests, 20u);
+  EXPECT_EQ(st.measurement_count, 1u);
+  EXPECT_EQ(st.result_seed, 77u);
+  EXPECT_FLOAT_EQ(st.actual_deg[detector_theta], 45.0f);
+  EXPECT_FLOAT_EQ(client.read_f32(holding::wavelength_nm), 600.0f);
+  EXPECT_EQ(client.read_u32(holding::rays_per_exposure), 1234u);
+  EXPECT_FLOAT_EQ(client.read_f32(holding::detector_aperture_deg), 1.5f);
+  EXPECT_GE(st.measurement_time_s, 0.030);
+  EXPECT_GT(client.statistics().poll_sleep_s, 0.0);
+
+  const HemisphereGrid grid = client.measure_hemisphere_at({40, 0, 45, 180, 0}, {550.0, 1000, 2.0, 78}, 9, 18, 2s);
+  EXPECT_EQ(grid.theta_bins, 9);
+  EXPECT_EQ(grid.phi_bins, 18);
+  EXPECT_EQ(grid.status.result_seed, 78u);
+  EXPECT_EQ(grid.status.measurement_count, 2u);
+  EXPECT_GE(grid.status.measurement_time_s, 0.030);
+  // A refused move names the alarm it raised, as command() does.
+  try {
+    client.measure_at({30, 0, 31, 0, 0}, {550.0, 1000, 2.0, 79}, 2s);  // 1° from the beam: blocked
+    FAIL() << "a blocked geometry was accepted";
+  } catch (const ModbusError& e) {
+    EXPECT_NE(std::string(e.what()).find("MOVE"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("alarm 2"), std::string::npos) << e.what();
+  }
+}
