@@ -73,11 +73,13 @@ double per_point_overhead_ms(const RunSummary& s) {
   return 1e3 * overhead_s / double(std::max<std::size_t>(s.measured, 1));
 }
 
-// `gonio serve` with the quickstart's sample, at time scale 0; returns its pid and port.
+// `gonio serve` with the quickstart's sample and beam spot (a served instrument's beam is its
+// profile's), at time scale 0; returns its pid and port.
 std::pair<pid_t, std::string> start_server(const std::string& gonio, const fs::path& source, const fs::path& dir) {
   std::string profile = read_text(source / "configs" / "instrument.toml");
-  profile = std::regex_replace(profile, std::regex(R"(sample_spec\s*=\s*"[^"]*")"),
-                               "sample_spec = \"vcavity:distribution=beckmann,alpha=0.3\"");
+  profile = std::regex_replace(profile, std::regex(R"((^|\n)spec\s*=\s*"[^"]*")"),
+                               "$1spec = \"vcavity:distribution=beckmann,alpha=0.3\"");
+  profile = std::regex_replace(profile, std::regex(R"(spot_diameter_mm\s*=\s*[0-9.]+)"), "spot_diameter_mm = 1.0");
   std::ofstream(dir / "instrument.toml") << profile;
   const fs::path log = dir / "serve.log";
   const pid_t server = fork();
