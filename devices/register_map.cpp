@@ -4,6 +4,7 @@
 
 #include <fmt/format.h>
 
+#include <algorithm>
 #include <cmath>
 
 namespace gonio::devices {
@@ -58,6 +59,8 @@ const Holding kHoldingRows[] = {
      [](HoldingWrite& w, double v) { w.fail_next_measurements = u16(v); }},
 };
 
+double microseconds_u32(double seconds) { return std::min(std::round(seconds * 1e6), 4294967295.0); }
+
 const Input kInputRows[] = {
     {input::status, [](const InputState& s) { return double(s.snapshot.status); }},
     {input::alarm_code, [](const InputState& s) { return double(s.snapshot.alarm); }},
@@ -86,6 +89,10 @@ const Input kInputRows[] = {
     {input::single_bounce_brdf_stderr, [](const InputState& s) { return s.snapshot.result.single_bounce_brdf_stderr; }},
     {input::multiple_bounce_brdf_stderr,
      [](const InputState& s) { return s.snapshot.result.multiple_bounce_brdf_stderr; }},
+    // µs, up to 71 minutes; a longer time reads as the u32 maximum.
+    {input::measurement_time_us, [](const InputState& s) { return microseconds_u32(s.snapshot.measurement_time_s); }},
+    {input::backend_build_time_us,
+     [](const InputState& s) { return microseconds_u32(s.snapshot.backend_build_time_s); }},
 };
 
 template <class Row>

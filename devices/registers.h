@@ -98,8 +98,13 @@ constexpr Register single_bounce_brdf_stderr{RegisterTable::input, 39, RegisterT
                                              "1/sr"};
 constexpr Register multiple_bounce_brdf_stderr{RegisterTable::input, 41, RegisterType::f32,
                                                "multiple_bounce_brdf_stderr", "1/sr"};
+// Where the instrument's time went: the backend's work for the last result (the trace, or the
+// reading of the kept one) and the building of the backend (the tracer's scene), both in µs of
+// real time, so a campaign can tell physics from overhead over the link alone.
+constexpr Register measurement_time_us{RegisterTable::input, 43, RegisterType::u32, "measurement_time_us", "us"};
+constexpr Register backend_build_time_us{RegisterTable::input, 45, RegisterType::u32, "backend_build_time_us", "us"};
 
-inline constexpr std::uint16_t table_size = 43;  // the status block: one FC04 read (≤ 125)
+inline constexpr std::uint16_t table_size = 47;  // the status block: one FC04 read (≤ 125)
 }  // namespace input
 
 // The hemispherical tally block (input registers, FC04, outside input::table_size): cell

@@ -413,6 +413,10 @@ ScanDefinition read_merl_scan(const ScanInput& in) {
   const toml::node* phi_bins = table.get("phi_o_bins");
   if (theta_bins) s.theta_o_bins = int(reader.integer(*theta_bins, "theta_o_bins", 1, devices::tally::max_theta_bins));
   if (phi_bins) s.phi_o_bins = int(reader.integer(*phi_bins, "phi_o_bins", 1, devices::tally::max_phi_bins));
+  if (const toml::node* plots = table.get("hemisphere_plots")) {
+    if (!plots->as_boolean()) reader.fail(*plots, "'hemisphere_plots' of a merl scan must be true or false");
+    s.hemisphere_plots = plots->as_boolean()->get();
+  }
   if (s.theta_o_bins * s.phi_o_bins > devices::tally::max_cells)
     reader.fail(theta_bins ? *theta_bins
                 : phi_bins ? *phi_bins
@@ -469,7 +473,7 @@ const ScanTypeEntry kScanTypes[] = {
     {"in-plane", {"theta_r_max", "theta_r_step"}, true, read_in_plane_scan},
     {"hemisphere", {"theta_r_max", "theta_r_step", "phi_r_step"}, true, read_hemisphere_scan},
     {"retro", {"margin"}, true, read_retro_scan},
-    {"merl", {"theta_o_bins", "phi_o_bins"}, true, read_merl_scan},
+    {"merl", {"theta_o_bins", "phi_o_bins", "hemisphere_plots"}, true, read_merl_scan},
 };
 static_assert(std::size(kScanTypes) == std::variant_size_v<ScanDefinition>, "one row per ScanDefinition alternative");
 

@@ -21,6 +21,7 @@
 #include "campaign/campaign.h"
 #include "campaign/plan.h"
 #include "devices/measurement_backend.h"
+#include "campaign/time_budget.h"
 
 #include <atomic>
 #include <filesystem>
@@ -63,6 +64,7 @@ struct RunSummary {
   std::vector<std::string> warnings;
   std::filesystem::path merl_binary;    // written when the campaign has a merl scan (empty otherwise)
   std::size_t merl_measured_cells = 0;  // of merl::kCellCount (1,458,000)
+  TimeBudget time_budget;               // where this invocation's time went (also in run.jsonl)
 };
 
 // Checks what the plan cannot: the sample SPEC builds, the material exists and covers every
