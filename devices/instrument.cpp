@@ -66,8 +66,9 @@ Instrument::Instrument(InstrumentConfig config, std::unique_ptr<MeasurementBacke
       axes_(make_axes(config_)) {
   const auto [wl_min, wl_max] = wavelength_range_nm_;
   if (!(config_.wavelength_nm >= wl_min && config_.wavelength_nm <= wl_max))
-    throw std::invalid_argument(fmt::format("{}: detector.wavelength_nm {} nm is outside the range [{}, {}] nm of backend {}",
-                                            config_.source, config_.wavelength_nm, wl_min, wl_max, backend_->name()));
+    throw std::invalid_argument(
+        fmt::format("{}: detector.wavelength_nm {} nm is outside the range [{}, {}] nm of backend {}", config_.source,
+                    config_.wavelength_nm, wl_min, wl_max, backend_->name()));
   for (int i = 0; i < axis_count; ++i) settings_.target_deg[i] = axes_[i].position_deg(0.0);
   settings_.wavelength_nm = config_.wavelength_nm;
   settings_.rays_per_exposure = config_.rays_per_exposure;
@@ -96,15 +97,17 @@ double Instrument::separation_deg(double light_theta_deg, double light_phi_deg, 
 
 std::optional<Refusal> Instrument::refuse(ModbusException exception, AlarmCode alarm, std::string reason) {
   if (alarm != AlarmCode::none) alarm_ = alarm;
-  spdlog::warn("instrument: refused: {}{}", reason,
-               alarm != AlarmCode::none ? fmt::format(" (alarm {} {})", static_cast<int>(alarm), alarm_name(alarm)) : "");
+  spdlog::warn(
+      "instrument: refused: {}{}", reason,
+      alarm != AlarmCode::none ? fmt::format(" (alarm {} {})", static_cast<int>(alarm), alarm_name(alarm)) : "");
   return Refusal{exception, alarm, std::move(reason)};
 }
 
 std::optional<Refusal> Instrument::check_target(int axis, double deg) const {
   const AxisConfig& c = axes_[axis].config();
   if (!std::isfinite(deg))
-    return Refusal{ModbusException::illegal_data_value, AlarmCode::none, fmt::format("{} target is not a number", c.name)};
+    return Refusal{ModbusException::illegal_data_value, AlarmCode::none,
+                   fmt::format("{} target is not a number", c.name)};
   // θ ≥ 90° puts the arm below the sample horizon: blocked geometry, not just a limit.
   if (is_theta_axis(axis) && deg >= 90.0)
     return Refusal{ModbusException::illegal_data_value, AlarmCode::blocked_geometry,
@@ -125,7 +128,8 @@ std::optional<Refusal> Instrument::update_settings(const InstrumentSettings& req
   InstrumentSettings next = requested;
   for (int i = 0; i < axis_count; ++i) {
     if (next.target_deg[i] == settings_.target_deg[i]) continue;
-    if (auto refusal = check_target(i, next.target_deg[i])) return refuse(refusal->exception, refusal->alarm, refusal->reason);
+    if (auto refusal = check_target(i, next.target_deg[i]))
+      return refuse(refusal->exception, refusal->alarm, refusal->reason);
     if (axes_[i].config().continuous) next.target_deg[i] = wrap_degrees(next.target_deg[i]);
   }
   const auto bad_value = [this](std::string reason) {
@@ -133,18 +137,22 @@ std::optional<Refusal> Instrument::update_settings(const InstrumentSettings& req
   };
   const auto [wl_min, wl_max] = wavelength_range_nm_;
   if (!(next.wavelength_nm >= wl_min && next.wavelength_nm <= wl_max))
-    return bad_value(fmt::format("wavelength {} nm is outside the material's table [{}, {}] nm", next.wavelength_nm, wl_min, wl_max));
+    return bad_value(fmt::format("wavelength {} nm is outside the material's table [{}, {}] nm", next.wavelength_nm,
+                                 wl_min, wl_max));
   if (next.rays_per_exposure == 0) return bad_value("rays_per_exposure must be > 0");
   if (next.rays_per_exposure > config_.max_rays_per_exposure)
-    return bad_value(fmt::format("rays_per_exposure {} exceeds the profile's max_rays_per_exposure {} (the escaping rays "
-                                 "of an exposure are kept in memory); take several exposures with other seeds",
-                                 next.rays_per_exposure, config_.max_rays_per_exposure));
+    return bad_value(
+        fmt::format("rays_per_exposure {} exceeds the profile's max_rays_per_exposure {} (the escaping rays "
+                    "of an exposure are kept in memory); take several exposures with other seeds",
+                    next.rays_per_exposure, config_.max_rays_per_exposure));
   if (!(next.aperture_half_angle_deg > 0.0 && next.aperture_half_angle_deg <= 10.0))
     return bad_value(fmt::format("detector aperture {}° is outside (0, 10]", next.aperture_half_angle_deg));
   if (next.hemisphere_theta_bins < 1 || next.hemisphere_theta_bins > tally::max_theta_bins)
-    return bad_value(fmt::format("hemisphere θ bins {} outside [1, {}]", next.hemisphere_theta_bins, tally::max_theta_bins));
+    return bad_value(
+        fmt::format("hemisphere θ bins {} outside [1, {}]", next.hemisphere_theta_bins, tally::max_theta_bins));
   if (next.hemisphere_phi_bins < 1 || next.hemisphere_phi_bins > tally::max_phi_bins)
-    return bad_value(fmt::format("hemisphere φ bins {} outside [1, {}]", next.hemisphere_phi_bins, tally::max_phi_bins));
+    return bad_value(
+        fmt::format("hemisphere φ bins {} outside [1, {}]", next.hemisphere_phi_bins, tally::max_phi_bins));
   if (next.hemisphere_theta_bins * next.hemisphere_phi_bins > tally::max_cells)
     return bad_value(fmt::format("hemisphere grid {} x {} = {} cells exceeds the tally block's {}",
                                  next.hemisphere_theta_bins, next.hemisphere_phi_bins,
@@ -185,15 +193,17 @@ std::optional<Refusal> Instrument::command(std::uint16_t code) {
   const double now = clock_.now_s();
   update_motion_state(now);
   const auto cmd = static_cast<Command>(code);
-  const bool known =
-      code >= static_cast<std::uint16_t>(Command::move) && code <= static_cast<std::uint16_t>(Command::measure_hemisphere);
-  if (!known) return refuse(ModbusException::illegal_data_value, AlarmCode::none, fmt::format("unknown command {}", code));
+  const bool known = code >= static_cast<std::uint16_t>(Command::move) &&
+                     code <= static_cast<std::uint16_t>(Command::measure_hemisphere);
+  if (!known)
+    return refuse(ModbusException::illegal_data_value, AlarmCode::none, fmt::format("unknown command {}", code));
   const bool busy = any_axis_moving(now) || measuring_;
   if (busy && cmd != Command::stop)
     return refuse(ModbusException::server_busy, AlarmCode::none,
                   fmt::format("{} while {}", command_name(code), measuring_ ? "measuring" : "moving"));
   if ((cmd == Command::move || cmd == Command::measure || cmd == Command::measure_hemisphere) && !homed_)
-    return refuse(ModbusException::illegal_data_value, AlarmCode::not_homed, fmt::format("{} before HOME", command_name(code)));
+    return refuse(ModbusException::illegal_data_value, AlarmCode::not_homed,
+                  fmt::format("{} before HOME", command_name(code)));
 
   switch (cmd) {
     case Command::move: {
@@ -209,7 +219,8 @@ std::optional<Refusal> Instrument::command(std::uint16_t code) {
                                   config_.guard_min_separation_deg));
       for (int i = 0; i < axis_count; ++i) axes_[i].move_to(t[i], now);
       start_motion(now);
-      spdlog::info("instrument: MOVE to light ({}°, {}°) detector ({}°, {}°) rotation {}°", t[0], t[1], t[2], t[3], t[4]);
+      spdlog::info("instrument: MOVE to light ({}°, {}°) detector ({}°, {}°) rotation {}°", t[0], t[1], t[2], t[3],
+                   t[4]);
       break;
     }
     case Command::home:
@@ -251,13 +262,15 @@ std::optional<Refusal> Instrument::command(std::uint16_t code) {
       if (injected_failures_ > 0) --injected_failures_;
       const MeasurementRequest& request = pending.request;
       if (pending.hemisphere)
-        spdlog::info("instrument: MEASURE_HEMISPHERE at light ({:.4f}°, {:.4f}°), {} x {} bins, {} nm, {} rays, seed {}",
-                     request.light_theta_deg, request.light_phi_deg, pending.theta_bins, pending.phi_bins,
-                     request.wavelength_nm, request.rays, request.seed);
+        spdlog::info(
+            "instrument: MEASURE_HEMISPHERE at light ({:.4f}°, {:.4f}°), {} x {} bins, {} nm, {} rays, seed {}",
+            request.light_theta_deg, request.light_phi_deg, pending.theta_bins, pending.phi_bins, request.wavelength_nm,
+            request.rays, request.seed);
       else
-        spdlog::info("instrument: MEASURE at light ({:.4f}°, {:.4f}°) detector ({:.4f}°, {:.4f}°), {} nm, {} rays, seed {}",
-                     request.light_theta_deg, request.light_phi_deg, request.detector_theta_deg,
-                     request.detector_phi_deg, request.wavelength_nm, request.rays, request.seed);
+        spdlog::info(
+            "instrument: MEASURE at light ({:.4f}°, {:.4f}°) detector ({:.4f}°, {:.4f}°), {} nm, {} rays, seed {}",
+            request.light_theta_deg, request.light_phi_deg, request.detector_theta_deg, request.detector_phi_deg,
+            request.wavelength_nm, request.rays, request.seed);
       pending_request_ = pending;
       work_ready_.notify_one();
       break;
@@ -308,7 +321,8 @@ void Instrument::worker_loop() {
     try {
       if (injected_failure) throw std::runtime_error("injected failure (fault_fail_next_measurements)");
       if (pending.hemisphere) {
-        tally = std::make_shared<HemisphereTally>(backend_->measure_hemisphere(request, pending.theta_bins, pending.phi_bins));
+        tally = std::make_shared<HemisphereTally>(
+            backend_->measure_hemisphere(request, pending.theta_bins, pending.phi_bins));
         if (tally->theta_bins != pending.theta_bins || tally->phi_bins != pending.phi_bins ||
             tally->brdf.size() != tally->cells() || tally->brdf_stderr.size() != tally->cells())
           throw std::runtime_error(fmt::format("backend returned a {} x {} tally of {} values for a {} x {} request",
@@ -318,7 +332,8 @@ void Instrument::worker_loop() {
       } else {
         result = backend_->measure(request);
       }
-      if (!std::isfinite(result->brdf) || !std::isfinite(result->detector_signal) || !std::isfinite(result->brdf_stderr))
+      if (!std::isfinite(result->brdf) || !std::isfinite(result->detector_signal) ||
+          !std::isfinite(result->brdf_stderr))
         throw std::runtime_error(fmt::format("backend returned a non-finite result (brdf {}, signal {}, stderr {})",
                                              result->brdf, result->detector_signal, result->brdf_stderr));
     } catch (const std::exception& e) {

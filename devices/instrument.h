@@ -85,9 +85,9 @@ class Instrument {
 
   InstrumentSettings settings() const;
   // Validates every field of `next` (targets against limits and the horizon, wavelength against
-  // the backend's range, rays in [1, max_rays_per_exposure], aperture in (0, 10], time scale ≥ 0, the hemisphere grid within
-  // tally::max_theta_bins × max_phi_bins and max_cells) and applies all of them,
-  // or none: the first violation is returned (and its alarm raised).
+  // the backend's range, rays in [1, max_rays_per_exposure], aperture in (0, 10], time scale ≥ 0, the hemisphere grid
+  // within tally::max_theta_bins × max_phi_bins and max_cells) and applies all of them, or none: the first violation is
+  // returned (and its alarm raised).
   std::optional<Refusal> update_settings(const InstrumentSettings& next);
 
   std::optional<Refusal> command(std::uint16_t code);

@@ -146,7 +146,8 @@ InstrumentConfig load_instrument_config(const std::filesystem::path& file) {
     TableReader r(*t, name, "detector.");
     config.wavelength_nm = r.number("wavelength_nm", config.wavelength_nm, 1.0, 1e5);
     config.aperture_half_angle_deg = r.number("aperture_half_angle_deg", config.aperture_half_angle_deg, 1e-6, 10.0);
-    config.rays_per_exposure = static_cast<std::uint32_t>(r.integer("rays_per_exposure", config.rays_per_exposure, 1, 0xffffffffLL));
+    config.rays_per_exposure =
+        static_cast<std::uint32_t>(r.integer("rays_per_exposure", config.rays_per_exposure, 1, 0xffffffffLL));
     config.seed = static_cast<std::uint32_t>(r.integer("seed", config.seed, 0, 0xffffffffLL));
     config.max_rays_per_exposure = static_cast<std::uint32_t>(
         r.integer("max_rays_per_exposure", config.max_rays_per_exposure, 1, 0xffffffffLL));

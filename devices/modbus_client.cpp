@@ -24,7 +24,8 @@ std::string describe_block(RegisterTable table, int address, int count) {
   }
   const Register* reg = find_register(table, address);
   if (reg && reg->address == address && reg->words() == count) return describe(*reg);
-  if (count == 1) return fmt::format("{} register {}{}", table_name(table), address, reg ? fmt::format(" ({})", reg->name) : "");
+  if (count == 1)
+    return fmt::format("{} register {}{}", table_name(table), address, reg ? fmt::format(" ({})", reg->name) : "");
   return fmt::format("{} registers {}-{}{}", table_name(table), address, address + count - 1,
                      reg ? fmt::format(" (from {})", reg->name) : "");
 }
@@ -49,15 +50,18 @@ void InstrumentClient::open() {
     } catch (const std::exception&) {
       port = -1;
     }
-    if (port <= 0 || port > 65535) throw std::invalid_argument(fmt::format("instrument endpoint '{}': bad port", endpoint_));
+    if (port <= 0 || port > 65535)
+      throw std::invalid_argument(fmt::format("instrument endpoint '{}': bad port", endpoint_));
     ctx_ = modbus_new_tcp(endpoint_.substr(0, colon).c_str(), port);
   } else {
-    throw std::invalid_argument(fmt::format("instrument endpoint '{}' is neither HOST:PORT nor a /dev/... serial device", endpoint_));
+    throw std::invalid_argument(
+        fmt::format("instrument endpoint '{}' is neither HOST:PORT nor a /dev/... serial device", endpoint_));
   }
   if (!ctx_) throw ConnectionError(fmt::format("instrument {}: {}", endpoint_, modbus_strerror(errno)));
   modbus_set_slave(ctx_, options_.unit_id);
   const auto us = std::chrono::duration_cast<std::chrono::microseconds>(options_.response_timeout).count();
-  modbus_set_response_timeout(ctx_, static_cast<std::uint32_t>(us / 1'000'000), static_cast<std::uint32_t>(us % 1'000'000));
+  modbus_set_response_timeout(ctx_, static_cast<std::uint32_t>(us / 1'000'000),
+                              static_cast<std::uint32_t>(us % 1'000'000));
   if (modbus_connect(ctx_) != 0) {
     const std::string why = modbus_strerror(errno);
     modbus_free(ctx_);
@@ -109,7 +113,8 @@ void InstrumentClient::transact(const std::function<int()>& call, const std::str
       modbus_flush(ctx_);
       throw ModbusError(fmt::format("instrument {}: {}: bad reply: {}", endpoint_, what, modbus_strerror(error)), 0);
     }
-    throw ConnectionError(fmt::format("instrument {}: {}: connection lost: {}", endpoint_, what, modbus_strerror(error)));
+    throw ConnectionError(
+        fmt::format("instrument {}: {}: connection lost: {}", endpoint_, what, modbus_strerror(error)));
   }
 }
 
@@ -331,8 +336,9 @@ InstrumentStatus InstrumentClient::measure_at(const Pose& pose, const DetectorSe
   return run_measurement(Command::measure, in_position.measurement_count, timeout);
 }
 
-HemisphereGrid InstrumentClient::measure_hemisphere_at(const Pose& pose, const DetectorSettings& settings, int theta_bins,
-                                                       int phi_bins, std::chrono::milliseconds timeout) {
+HemisphereGrid InstrumentClient::measure_hemisphere_at(const Pose& pose, const DetectorSettings& settings,
+                                                       int theta_bins, int phi_bins,
+                                                       std::chrono::milliseconds timeout) {
   static_assert(holding::hemisphere_theta_bins.address == holding::measurement_seed.address + 2 &&
                     holding::hemisphere_phi_bins.address == holding::measurement_seed.address + 3,
                 "seed and grid are one block, holding 19-22");
@@ -349,13 +355,15 @@ HemisphereGrid InstrumentClient::read_tally_planes(const InstrumentStatus& statu
   HemisphereGrid grid;
   grid.status = status;
   if (grid.status.result_kind != ResultKind::hemisphere || !grid.status.result_valid())
-    throw std::runtime_error(fmt::format("instrument {}: no hemispherical result is held (result kind {}, status 0x{:02X})",
-                                         endpoint_, static_cast<int>(grid.status.result_kind), grid.status.status));
+    throw std::runtime_error(
+        fmt::format("instrument {}: no hemispherical result is held (result kind {}, status 0x{:02X})", endpoint_,
+                    static_cast<int>(grid.status.result_kind), grid.status.status));
   grid.theta_bins = grid.status.tally_theta_bins;
   grid.phi_bins = grid.status.tally_phi_bins;
   const int cells = grid.theta_bins * grid.phi_bins;
   constexpr int kCellsPerRead = MODBUS_MAX_READ_REGISTERS / 2;  // 62 cells = 124 registers
-  for (auto [base, plane] : {std::pair{tally::brdf_base, &grid.brdf}, std::pair{tally::brdf_stderr_base, &grid.brdf_stderr}}) {
+  for (auto [base, plane] :
+       {std::pair{tally::brdf_base, &grid.brdf}, std::pair{tally::brdf_stderr_base, &grid.brdf_stderr}}) {
     plane->reserve(std::size_t(cells));
     for (int first = 0; first < cells; first += kCellsPerRead) {
       const int n = std::min(kCellsPerRead, cells - first);

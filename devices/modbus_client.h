@@ -24,7 +24,8 @@ namespace gonio::devices {
 // Any failed exchange. exception_code is the Modbus exception (1..11), 0 for other failures.
 class ModbusError : public std::runtime_error {
  public:
-  ModbusError(const std::string& what, int exception_code) : std::runtime_error(what), exception_code_(exception_code) {}
+  ModbusError(const std::string& what, int exception_code)
+      : std::runtime_error(what), exception_code_(exception_code) {}
   int exception_code() const { return exception_code_; }
 
  private:
@@ -87,7 +88,9 @@ struct HemisphereGrid {
   int theta_bins = 0, phi_bins = 0;
   std::vector<double> brdf, brdf_stderr;  // 1/sr, cell k = θ bin · phi_bins + φ bin
   InstrumentStatus status;                // result registers: brdf = ρ/π, detector_signal = ρ
-  double at(int theta_bin, int phi_bin) const { return brdf[std::size_t(theta_bin) * std::size_t(phi_bins) + std::size_t(phi_bin)]; }
+  double at(int theta_bin, int phi_bin) const {
+    return brdf[std::size_t(theta_bin) * std::size_t(phi_bins) + std::size_t(phi_bin)];
+  }
 };
 
 // What the link cost so far: every request (its round trip, BUSY retries included) and the
@@ -126,8 +129,8 @@ class InstrumentClient {
   // Writes the command register, retrying while the instrument answers BUSY.
   void command(Command cmd);
   // Polls the status until `done` holds; throws ConnectionError-free std::runtime_error on timeout.
-  InstrumentStatus wait_until(const std::function<bool(const InstrumentStatus&)>& done, std::chrono::milliseconds timeout,
-                              const std::string& what);
+  InstrumentStatus wait_until(const std::function<bool(const InstrumentStatus&)>& done,
+                              std::chrono::milliseconds timeout, const std::string& what);
 
   InstrumentStatus home(std::chrono::milliseconds timeout);
   void write_targets(const Pose& pose);

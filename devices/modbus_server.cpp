@@ -132,7 +132,8 @@ ModbusServer::ModbusServer(const InstrumentConfig& config, const MeasurementBack
   if (tcp()) {
     in_addr parsed{};
     if (inet_pton(AF_INET, options_.bind_address.c_str(), &parsed) != 1)
-      throw std::runtime_error(fmt::format("modbus server: bind address '{}' is not an IPv4 address", options_.bind_address));
+      throw std::runtime_error(
+          fmt::format("modbus server: bind address '{}' is not an IPv4 address", options_.bind_address));
     ctx_ = modbus_new_tcp(options_.bind_address.c_str(), options_.port);
     if (!ctx_) throw std::runtime_error(fmt::format("modbus server: modbus_new_tcp: {}", modbus_strerror(errno)));
     listen_fd_ = modbus_tcp_listen(ctx_, std::max(1, options_.max_connections));
@@ -148,10 +149,13 @@ ModbusServer::ModbusServer(const InstrumentConfig& config, const MeasurementBack
                  port_, options_.unit_id, options_.max_connections, server_id_);
   } else {
     ctx_ = modbus_new_rtu(options_.rtu_device.c_str(), options_.rtu_baud, 'N', 8, 1);
-    if (!ctx_) throw std::runtime_error(fmt::format("modbus server: modbus_new_rtu({}): {}", options_.rtu_device, modbus_strerror(errno)));
+    if (!ctx_)
+      throw std::runtime_error(
+          fmt::format("modbus server: modbus_new_rtu({}): {}", options_.rtu_device, modbus_strerror(errno)));
     modbus_set_slave(ctx_, options_.unit_id);
     if (modbus_connect(ctx_) != 0)
-      throw std::runtime_error(fmt::format("modbus server: cannot open serial device {}: {}", options_.rtu_device, modbus_strerror(errno)));
+      throw std::runtime_error(
+          fmt::format("modbus server: cannot open serial device {}: {}", options_.rtu_device, modbus_strerror(errno)));
     auto connection = std::make_unique<Connection>();
     connection->fd = modbus_get_socket(ctx_);
     connection->peer = options_.rtu_device;
@@ -241,22 +245,25 @@ void ModbusServer::run() {
         continue;
       }
       if (!tcp() || !c->deferred_frame.empty()) continue;  // a held-back request is not a stuck frame
-      if (!c->buffer.empty() && now - c->partial_since > std::chrono::duration<double>(options_.partial_frame_timeout_s)) {
+      if (!c->buffer.empty() &&
+          now - c->partial_since > std::chrono::duration<double>(options_.partial_frame_timeout_s)) {
         ++stats_.expired_connections;
         close_connection(*c, fmt::format("incomplete frame for more than {} s", options_.partial_frame_timeout_s));
       } else if (!c->sent_a_request &&
                  now - c->accepted_at > std::chrono::duration<double>(options_.first_request_timeout_s)) {
         ++stats_.expired_connections;
-        close_connection(*c, fmt::format("no complete request within {} s of connecting", options_.first_request_timeout_s));
-      } else if (options_.idle_timeout_s > 0 && now - c->last_activity > std::chrono::duration<double>(options_.idle_timeout_s)) {
+        close_connection(
+            *c, fmt::format("no complete request within {} s of connecting", options_.first_request_timeout_s));
+      } else if (options_.idle_timeout_s > 0 &&
+                 now - c->last_activity > std::chrono::duration<double>(options_.idle_timeout_s)) {
         ++stats_.expired_connections;
         close_connection(*c, fmt::format("silent for more than {} s", options_.idle_timeout_s));
       }
     }
     std::erase_if(connections_, [](const auto& c) { return c->closed; });
   }
-  spdlog::info("modbus server: stopped ({} requests, {} exceptions, {} malformed frames dropped)", stats_.requests.load(),
-               stats_.exceptions.load(), stats_.malformed_frames.load());
+  spdlog::info("modbus server: stopped ({} requests, {} exceptions, {} malformed frames dropped)",
+               stats_.requests.load(), stats_.exceptions.load(), stats_.malformed_frames.load());
 }
 
 void ModbusServer::accept_connection() {
@@ -430,7 +437,8 @@ void ModbusServer::dispatch(Connection& c, const std::uint8_t* frame, int length
   handle_request(c, frame, length);
 }
 
-bool ModbusServer::reply_exception(Connection& c, const std::uint8_t* frame, ModbusException code, const std::string& why) {
+bool ModbusServer::reply_exception(Connection& c, const std::uint8_t* frame, ModbusException code,
+                                   const std::string& why) {
   ++stats_.exceptions;
   const int function = frame[modbus_get_header_length(ctx_)];
   spdlog::info("modbus server: {} <- exception {:02X} ({}) to function {:02X}: {}", c.peer, static_cast<int>(code),
@@ -492,7 +500,8 @@ void ModbusServer::handle_request(Connection& c, const std::uint8_t* frame, int 
   // TCP: a directly addressed server also answers unit id 0 and 0xFF (Modbus TCP implementation
   // guide, 4.4.2); pymodbus' Report Server ID sends 0.
   if (tcp() && unit != options_.unit_id && unit != 0xFF && unit != 0) {
-    reply_exception(c, frame, static_cast<ModbusException>(0x0B), fmt::format("unit id {} is not {}", unit, options_.unit_id));
+    reply_exception(c, frame, static_cast<ModbusException>(0x0B),
+                    fmt::format("unit id {} is not {}", unit, options_.unit_id));
     return;
   }
   const int function = frame[header];
@@ -527,7 +536,8 @@ void ModbusServer::handle_request(Connection& c, const std::uint8_t* frame, int 
       if (pdu_length < 6) return malformed("length");
       const int address = be16(data), count = be16(data + 2), bytes = data[4];
       if (bytes != 2 * count || pdu_length != 6 + bytes) {
-        error = BankError{ModbusException::illegal_data_value, fmt::format("FC10 quantity {} with {} bytes", count, bytes)};
+        error =
+            BankError{ModbusException::illegal_data_value, fmt::format("FC10 quantity {} with {} bytes", count, bytes)};
         break;
       }
       std::vector<std::uint16_t> values(count);
@@ -541,7 +551,8 @@ void ModbusServer::handle_request(Connection& c, const std::uint8_t* frame, int 
       reply_server_id(c, frame);
       return;
     default:
-      error = BankError{ModbusException::illegal_function, fmt::format("function code {:02X} is not supported", function)};
+      error =
+          BankError{ModbusException::illegal_function, fmt::format("function code {:02X} is not supported", function)};
   }
   if (error) {
     reply_exception(c, frame, error->exception, error->reason);

@@ -81,9 +81,10 @@ std::optional<BankError> RegisterBank::read_tally(int address, int count, std::u
                      fmt::format("input registers {}-{} leave the tally block's {} plane ({}-{})", address,
                                  address + count - 1, plane, base, base + 2 * tally::max_cells - 1)};
   if (offset % 2 != 0 || count % 2 != 0)
-    return BankError{ModbusException::illegal_data_address,
-                     fmt::format("block {}-{} splits a 32-bit tally cell ({} plane cells start at even offsets from {})",
-                                 address, address + count - 1, plane, base)};
+    return BankError{
+        ModbusException::illegal_data_address,
+        fmt::format("block {}-{} splits a 32-bit tally cell ({} plane cells start at even offsets from {})", address,
+                    address + count - 1, plane, base)};
   if (instrument_.measuring())
     return BankError{ModbusException::server_busy, "tally block: a measurement is running"};
   const std::shared_ptr<const HemisphereTally> held = instrument_.tally();

@@ -146,7 +146,13 @@ constexpr std::uint16_t alarm = 1u << 4;         // alarm_code != 0 (latched unt
 constexpr std::uint16_t homed = 1u << 5;         // HOME has completed
 }  // namespace status_bit
 
-enum class AlarmCode : std::uint16_t { none = 0, limit = 1, blocked_geometry = 2, not_homed = 3, measurement_failed = 4 };
+enum class AlarmCode : std::uint16_t {
+  none = 0,
+  limit = 1,
+  blocked_geometry = 2,
+  not_homed = 3,
+  measurement_failed = 4
+};
 
 // Modbus exception codes this instrument answers with.
 enum class ModbusException : std::uint8_t {

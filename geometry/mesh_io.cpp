@@ -61,7 +61,8 @@ struct BorderProfile {
   std::vector<std::pair<double, double>> points;  // (t, z), sorted by t
 
   double height_at(double t) const {
-    auto upper = std::lower_bound(points.begin(), points.end(), std::make_pair(t, -std::numeric_limits<double>::infinity()));
+    auto upper =
+        std::lower_bound(points.begin(), points.end(), std::make_pair(t, -std::numeric_limits<double>::infinity()));
     if (upper == points.end()) return points.back().second;
     if (upper == points.begin()) return upper->second;
     const auto lower = upper - 1;
@@ -174,7 +175,8 @@ class TextVertexCheck {
 }
 
 // A count or an index from a header: digits only, at most the file's size.
-std::uint64_t header_count(const std::string& text, std::uint64_t file_size, const std::string& path, std::size_t line) {
+std::uint64_t header_count(const std::string& text, std::uint64_t file_size, const std::string& path,
+                           std::size_t line) {
   std::uint64_t count = 0;
   const auto [end, error] = std::from_chars(text.data(), text.data() + text.size(), count);
   if (text.empty() || error != std::errc() || end != text.data() + text.size())

@@ -102,7 +102,9 @@ double NdfHistogram::ndf_estimate(int bin) const {
   return area_[bin] / (projected_area_total_ * measure(bin));
 }
 
-double NdfHistogram::mean_cos_theta(int bin) const { return area_[bin] > 0.0 ? projected_area_[bin] / area_[bin] : 0.0; }
+double NdfHistogram::mean_cos_theta(int bin) const {
+  return area_[bin] > 0.0 ? projected_area_[bin] / area_[bin] : 0.0;
+}
 
 NdfHistogram measure_ndf(const TriMesh& mesh, const NdfHistogram::Binning& binning) {
   NdfHistogram histogram(binning);
@@ -160,7 +162,8 @@ std::vector<double> expected_projected_fractions(const NdfHistogram& histogram,
     // The overflow cap, in φ panels fine enough for anisotropic D.
     const int panels = 16;
     for (int p = 0; p < panels; ++p)
-      expected.back() += cell_integral(binning.theta_max_rad, kPi / 2, 2 * kPi * p / panels, 2 * kPi * (p + 1) / panels);
+      expected.back() +=
+          cell_integral(binning.theta_max_rad, kPi / 2, 2 * kPi * p / panels, 2 * kPi * (p + 1) / panels);
   }
   return expected;
 }

@@ -28,9 +28,10 @@ gonio_test_area(stability DEPS gonio_models gonio_stability)
 gonio_test_area(geometry DEPS gonio_core gonio_numerics gonio_geometry nlohmann_json::nlohmann_json)
 gonio_test_area(tracer DEPS gonio_core gonio_optics gonio_materials gonio_geometry gonio_tracer)
 gonio_test_area(measurement DEPS gonio_core gonio_geometry gonio_tracer gonio_measurement)
-gonio_test_area(validation DEPS gonio_core gonio_optics gonio_geometry gonio_tracer gonio_measurement gonio_validation fmt::fmt
-                nlohmann_json::nlohmann_json)
+gonio_test_area(validation DEPS gonio_core gonio_optics gonio_geometry gonio_tracer gonio_measurement gonio_validation
+                fmt::fmt nlohmann_json::nlohmann_json)
 gonio_test_area(io DEPS gonio_io)
+gonio_test_area(style DEPS gonio_core)  # core: GONIO_SOURCE_DIR
 gonio_test_area(campaign DEPS gonio_core gonio_campaign gonio_detector fmt::fmt)
 gonio_test_area(devices DEPS gonio_core gonio_devices gonio_detector PkgConfig::MODBUS nlohmann_json::nlohmann_json)
 gonio_test_area(cli DEPS gonio_core nlohmann_json::nlohmann_json)  # core: GONIO_SOURCE_DIR

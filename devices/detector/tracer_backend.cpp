@@ -82,7 +82,8 @@ namespace {
 
 // Φ/Φ_inc of one bin and its standard uncertainty: the rule read_detectors applies to a cone.
 measurement::Estimate bin_estimate(const measurement::LightPositionTrace& trace,
-                                   const std::vector<std::vector<measurement::WeightSums>>& per_replicate, std::size_t bin) {
+                                   const std::vector<std::vector<measurement::WeightSums>>& per_replicate,
+                                   std::size_t bin) {
   std::vector<measurement::WeightSums> sums;
   for (const auto& replicate : per_replicate) sums.push_back(replicate[bin]);
   return measurement::fraction_estimate(trace, sums);

@@ -314,7 +314,8 @@ ListScan read_list(const Reader& reader, const toml::table& table, int line, con
                    const std::string& where) {
   const toml::node& points_node = reader.required(table, "points", line, where);
   auto points = points_node.as_array();
-  if (!points) reader.fail(points_node, fmt::format("'points' must be an array of tables, got {}", type_name(points_node)));
+  if (!points)
+    reader.fail(points_node, fmt::format("'points' must be an array of tables, got {}", type_name(points_node)));
   if (points->empty()) reader.fail(points_node, "'points' is empty: the scan would have no points");
   ListScan list;
   for (const toml::node& point_node : *points) {
@@ -556,10 +557,12 @@ Campaign parse_campaign(const std::string& text, const std::filesystem::path& fi
   const toml::node* scans = root.get("scan");
   if (!scans) reader.fail(1, "the campaign has no [[scan]]: nothing to measure");
   auto array = scans->as_array();
-  if (!array) reader.fail(*scans, fmt::format("'scan' must be an array of tables ([[scan]]), got {}", type_name(*scans)));
+  if (!array)
+    reader.fail(*scans, fmt::format("'scan' must be an array of tables ([[scan]]), got {}", type_name(*scans)));
   if (array->empty()) reader.fail(*scans, "'scan' is empty: nothing to measure");
   for (const toml::node& node : *array) {
-    campaign.scans.push_back(read_scan(reader, node, campaign.scans.size() + 1, campaign.sample, campaign.rays_per_point));
+    campaign.scans.push_back(
+        read_scan(reader, node, campaign.scans.size() + 1, campaign.sample, campaign.rays_per_point));
     const auto is_merl = [](const Scan& s) { return std::holds_alternative<MerlScan>(s.definition); };
     if (is_merl(campaign.scans.back()) && std::count_if(campaign.scans.begin(), campaign.scans.end(), is_merl) > 1)
       reader.fail(node, "a campaign has at most one merl scan (it makes the one merl.binary)");

@@ -109,10 +109,12 @@ JournalContents load_journal(const std::filesystem::path& file) {
     const bool last = newline == std::string::npos || newline + 1 == bytes.size();
     const std::string_view line(bytes.data() + offset,
                                 (newline == std::string::npos ? bytes.size() : newline) - offset);
-    auto parsed = newline == std::string::npos ? std::variant<nlohmann::json, std::string>(std::string("line not terminated"))
-                                               : parse_line(line);
+    auto parsed = newline == std::string::npos
+                      ? std::variant<nlohmann::json, std::string>(std::string("line not terminated"))
+                      : parse_line(line);
     if (auto* why = std::get_if<std::string>(&parsed)) {
-      if (!last) throw std::runtime_error(fmt::format("{}:{}: corrupt journal line ({})", file.string(), line_number, *why));
+      if (!last)
+        throw std::runtime_error(fmt::format("{}:{}: corrupt journal line ({})", file.string(), line_number, *why));
       contents.torn_tail = fmt::format("{}:{}: last line ignored ({}; an interrupted write)", file.string(),
                                        line_number, *why);
       break;

@@ -91,7 +91,8 @@ MerlTable::MerlTable() : values_(3 * kCellCount, kUnmeasured) {}
 void MerlTable::set_brdf(std::size_t cell, const Rgb& brdf) {
   const bool valid = std::all_of(brdf.begin(), brdf.end(), [](double v) { return std::isfinite(v) && v >= 0.0; });
   for (int c = 0; c < 3; ++c)
-    values_[std::size_t(c) * kCellCount + cell] = valid ? brdf[std::size_t(c)] / kChannelScale[std::size_t(c)] : kUnmeasured;
+    values_[std::size_t(c) * kCellCount + cell] =
+        valid ? brdf[std::size_t(c)] / kChannelScale[std::size_t(c)] : kUnmeasured;
 }
 
 std::size_t MerlTable::measured_count() const {
@@ -140,8 +141,8 @@ void MerlTable::write(const std::filesystem::path& file) const {
 MerlTable MerlTable::read(const std::filesystem::path& file) {
   const std::string bytes = read_file_bytes(file);
   if (bytes.size() != kFileBytes)
-    throw std::runtime_error(
-        fmt::format("{}: {} bytes, a MERL table has {} (12 + 3 x 1458000 x 8)", file.string(), bytes.size(), kFileBytes));
+    throw std::runtime_error(fmt::format("{}: {} bytes, a MERL table has {} (12 + 3 x 1458000 x 8)", file.string(),
+                                         bytes.size(), kFileBytes));
   std::int32_t dims[3];
   std::memcpy(dims, bytes.data(), sizeof dims);
   if (std::int64_t(dims[0]) * dims[1] * dims[2] != std::int64_t(kCellCount))
@@ -205,7 +206,8 @@ TabulatedIsotropicBrdf::Stencil TabulatedIsotropicBrdf::stencil(const glm::dvec3
     stencil.node = {int(nodes.size()) - 1, int(nodes.size()) - 1, 0.0};
   } else if (theta_i > nodes.front()) {
     const int hi = int(std::upper_bound(nodes.begin(), nodes.end(), theta_i) - nodes.begin());
-    stencil.node = {hi - 1, hi, (theta_i - nodes[std::size_t(hi - 1)]) / (nodes[std::size_t(hi)] - nodes[std::size_t(hi - 1)])};
+    stencil.node = {hi - 1, hi,
+                    (theta_i - nodes[std::size_t(hi - 1)]) / (nodes[std::size_t(hi)] - nodes[std::size_t(hi - 1)])};
   }
   stencil.theta_bin = clamp_bracket(theta_o / (90.0 / theta_o_bins_) - 0.5, theta_o_bins_);
   const double phi_x = phi_o / (360.0 / phi_o_bins_) - 0.5;  // periodic

@@ -63,7 +63,8 @@ bool scan_is(const Campaign& campaign, const PlannedPoint& point, const char* ty
 }
 
 // The journaled hemispherical tally of a finished merl point, or nullptr.
-const nlohmann::json* hemisphere_tally_of(const PlannedPoint& point, const std::map<std::size_t, PointResult>& results) {
+const nlohmann::json* hemisphere_tally_of(const PlannedPoint& point,
+                                          const std::map<std::size_t, PointResult>& results) {
   if (point.skip_reason || !point.hemispherical) return nullptr;
   const auto it = results.find(point.index);
   if (it == results.end() || it->second.status != "ok") return nullptr;
@@ -88,7 +89,8 @@ std::optional<merl::MerlTable> merl_table_from_results(const Campaign& campaign,
     std::map<double, const nlohmann::json*> by_theta_i;
     for (const PlannedPoint& point : plan.points)
       if (point.scan == scan_index && point.geometry.wavelength_nm == wavelength)
-        if (const nlohmann::json* tally = hemisphere_tally_of(point, results)) by_theta_i[point.geometry.theta_i_deg] = tally;
+        if (const nlohmann::json* tally = hemisphere_tally_of(point, results))
+          by_theta_i[point.geometry.theta_i_deg] = tally;
     if (by_theta_i.empty()) return std::nullopt;
     std::vector<double> nodes;
     for (const auto& [theta_i, tally] : by_theta_i) nodes.push_back(theta_i);
@@ -98,8 +100,8 @@ std::optional<merl::MerlTable> merl_table_from_results(const Campaign& campaign,
       const nlohmann::json& values = (*tally)["brdf"];
       if ((*tally)["theta_bins"] != scan.theta_o_bins || (*tally)["phi_bins"] != scan.phi_o_bins ||
           values.size() != std::size_t(scan.theta_o_bins) * std::size_t(scan.phi_o_bins))
-        throw std::runtime_error(fmt::format("journal: the tally at theta_i = {} deg, {} nm is not {} x {} bins", theta_i,
-                                             wavelength, scan.theta_o_bins, scan.phi_o_bins));
+        throw std::runtime_error(fmt::format("journal: the tally at theta_i = {} deg, {} nm is not {} x {} bins",
+                                             theta_i, wavelength, scan.theta_o_bins, scan.phi_o_bins));
       for (int t = 0; t < scan.theta_o_bins; ++t)
         for (int p = 0; p < scan.phi_o_bins; ++p) {
           const nlohmann::json& v = values[std::size_t(t) * std::size_t(scan.phi_o_bins) + std::size_t(p)];
@@ -138,7 +140,8 @@ std::string results_csv(const Plan& plan, const std::map<std::size_t, PointResul
                        number_text(g.wavelength_nm));
     for (const MeasuredField& field : kMeasuredFields)
       csv += "," + (ok ? number_text(result->measured.*field.member) : std::string());
-    csv += fmt::format(",{},{}\n", result && !point.skip_reason ? result->rays : 0, csv_field(status_of(point, result)));
+    csv +=
+        fmt::format(",{},{}\n", result && !point.skip_reason ? result->rays : 0, csv_field(status_of(point, result)));
   }
   return csv;
 }
@@ -195,7 +198,8 @@ std::string run_record(const Campaign& campaign, const Plan& plan, const Journal
   const json descriptor = {
       {"uid", descriptor_uid}, {"run_start", uid}, {"time", start_time}, {"name", "primary"}, {"data_keys", data_keys}};
 
-  std::string text = json::array({"start", start}).dump() + "\n" + json::array({"descriptor", descriptor}).dump() + "\n";
+  std::string text =
+      json::array({"start", start}).dump() + "\n" + json::array({"descriptor", descriptor}).dump() + "\n";
   std::size_t seq_num = 0;
   auto number = [](double x) { return std::isfinite(x) ? json(x) : json(nullptr); };
   for (const PlannedPoint& point : plan.points) {

@@ -70,7 +70,8 @@ InPlaneDetectors in_plane_detectors(double theta_i, const InPlaneScan& scan) {
   InPlaneDetectors detectors;
   detectors.steps = std::floor(scan.theta_r_max_deg / scan.theta_r_step_deg + kTolerance);
   const double nearest_k = std::round(theta_i / scan.theta_r_step_deg);  // −θi = −k·step if it is on the grid
-  const bool on_grid = nearest_k <= detectors.steps && std::abs(nearest_k * scan.theta_r_step_deg - theta_i) < kTolerance;
+  const bool on_grid =
+      nearest_k <= detectors.steps && std::abs(nearest_k * scan.theta_r_step_deg - theta_i) < kTolerance;
   detectors.extra_specular = !on_grid && theta_i <= scan.theta_r_max_deg;
   return detectors;
 }
@@ -104,7 +105,9 @@ double light_position_count(const LightPositions& light) {
 }
 
 // A point count for messages: exact while a double holds it exactly, else three digits.
-std::string count_text(double count) { return count < 1e15 ? fmt::format("{:.0f}", count) : fmt::format("{:.3g}", count); }
+std::string count_text(double count) {
+  return count < 1e15 ? fmt::format("{:.0f}", count) : fmt::format("{:.3g}", count);
+}
 
 std::string light_positions_text(const LightPositions& light) {
   const double count = light_position_count(light);
@@ -255,7 +258,8 @@ PointCount count_scan_points(const Scan& scan) {
           count.points = 1.0;
           for (const GridAxis& axis : definition.axes) {
             count.points *= double(axis.values.size());
-            if (axis.values.size() > 1) count.factors.push_back(fmt::format("{} {}", axis.values.size(), axis_key(axis.kind)));
+            if (axis.values.size() > 1)
+              count.factors.push_back(fmt::format("{} {}", axis.values.size(), axis_key(axis.kind)));
           }
         } else if constexpr (std::is_same_v<Definition, ListScan>) {
           count.points = double(definition.points.size());
@@ -293,11 +297,12 @@ void check_plan_size(const Campaign& campaign) {
   for (const Scan& scan : campaign.scans) {
     const PointCount count = count_scan_points(scan);
     if (count.points > double(kMaxPlanPoints))
-      throw std::runtime_error(fmt::format("{}: scan '{}' has {}{} points, over the limit of {} points per "
-                                           "campaign (src/campaign/README.md)",
-                                           where(scan.line), scan.name,
-                                           count.factors.empty() ? "" : fmt::format("{} = ", fmt::join(count.factors, " × ")),
-                                           count_text(count.points), kMaxPlanPoints));
+      throw std::runtime_error(
+          fmt::format("{}: scan '{}' has {}{} points, over the limit of {} points per "
+                      "campaign (src/campaign/README.md)",
+                      where(scan.line), scan.name,
+                      count.factors.empty() ? "" : fmt::format("{} = ", fmt::join(count.factors, " × ")),
+                      count_text(count.points), kMaxPlanPoints));
     total += count.points;
     terms.push_back(count_text(count.points));
   }

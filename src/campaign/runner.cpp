@@ -130,7 +130,8 @@ devices::Pose hemispherical_pose(const Geometry& g, const devices::InstrumentSta
 // about half the text of a double's shortest form.
 nlohmann::json f32_list(const std::vector<double>& values) {
   nlohmann::json list = nlohmann::json::array();
-  for (double v : values) list.push_back(std::isfinite(v) ? nlohmann::json(std::stod(fmt::format("{:.9g}", v))) : nlohmann::json(nullptr));
+  for (double v : values)
+    list.push_back(std::isfinite(v) ? nlohmann::json(std::stod(fmt::format("{:.9g}", v))) : nlohmann::json(nullptr));
   return list;
 }
 
@@ -165,11 +166,11 @@ nlohmann::json measure_reference(const Campaign& campaign, const Plan& plan, con
   constexpr double kAlbedo = 0.99;
   const double theta_i = plan.light_positions.empty() ? 0.0 : plan.light_positions.front().theta_i_deg;
   // Detector at the normal unless that is too close to the beam; then beyond the guard.
-  const double theta_r = theta_i >= campaign.instrument.guard_angle_deg + 1.0 ? 0.0
-                                                                             : theta_i + campaign.instrument.guard_angle_deg + 1.0;
+  const double theta_r =
+      theta_i >= campaign.instrument.guard_angle_deg + 1.0 ? 0.0 : theta_i + campaign.instrument.guard_angle_deg + 1.0;
   const double wavelength = campaign.sample.wavelengths_nm.empty() ? 550.0 : campaign.sample.wavelengths_nm.front();
-  const auto reference = start_embedded(
-      embedded_config(campaign, fmt::format("lambertian:albedo={}", kAlbedo), "none"), options.embedded_backend, budget);
+  const auto reference = start_embedded(embedded_config(campaign, fmt::format("lambertian:albedo={}", kAlbedo), "none"),
+                                        options.embedded_backend, budget);
   devices::InstrumentClient client(reference->endpoint());
   devices::InstrumentStatus status;
   with_reconnect(client, options, [&] {
@@ -229,20 +230,22 @@ void validate_campaign_against_instrument(const Campaign& campaign, const Plan& 
   try {
     (void)geometry::make_microsurface(campaign.sample.spec);
   } catch (const std::exception& e) {
-    throw std::runtime_error(fmt::format("{}: [sample] spec: {}", where(campaign, campaign.sample.spec_line), e.what()));
+    throw std::runtime_error(
+        fmt::format("{}: [sample] spec: {}", where(campaign, campaign.sample.spec_line), e.what()));
   }
   if (campaign.sample.material.empty() || campaign.sample.material == "none") return;
   const materials::MaterialTable* material = nullptr;
   try {
     material = &materials::find_material(campaign.sample.material);
   } catch (const std::exception& e) {
-    throw std::runtime_error(fmt::format("{}: [sample] material: {}", where(campaign, campaign.sample.material_line), e.what()));
+    throw std::runtime_error(
+        fmt::format("{}: [sample] material: {}", where(campaign, campaign.sample.material_line), e.what()));
   }
   for (const auto& light : plan.light_positions) {
     if (light.wavelength_nm < material->min_wavelength_nm() || light.wavelength_nm > material->max_wavelength_nm())
-      throw std::runtime_error(fmt::format("{}: wavelength {} nm is outside the {} table ({}-{} nm)",
-                                           where(campaign, campaign.sample.material_line), light.wavelength_nm,
-                                           material->name(), material->min_wavelength_nm(), material->max_wavelength_nm()));
+      throw std::runtime_error(fmt::format(
+          "{}: wavelength {} nm is outside the {} table ({}-{} nm)", where(campaign, campaign.sample.material_line),
+          light.wavelength_nm, material->name(), material->min_wavelength_nm(), material->max_wavelength_nm()));
   }
 }
 

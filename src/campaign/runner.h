@@ -11,8 +11,8 @@
 // real Modbus TCP, the same code path as a remote one) or remote (`connect` = HOST:PORT of
 // `gonio serve`). The runner speaks to either only over Modbus: the embedded instrument's detector
 // is the MeasurementBackend that RunOptions::embedded_backend makes (`gonio campaign` passes the
-// tracer's), so this library knows nothing of the tracer. The points of one light position share one seed, so the instrument serves
-// every detector position of a light position from one trace.
+// tracer's), so this library knows nothing of the tracer. The points of one light position share one seed, so the
+// instrument serves every detector position of a light position from one trace.
 //
 // Reference step, as real instruments do it: a calibrated Lambertian reference standard
 // (albedo 0.99, a Spectralon-like tile on its own embedded stage) is measured at the first light

@@ -31,7 +31,8 @@ CommandRegistration registration{
       auto options = std::make_shared<AlbedoOptions>();
       sub.add_option("--model", options->model, "Analytic model (default: microfacet, the F = 1 microfacet BRDF)");
       sub.add_option("--distribution", options->distribution, "beckmann|ggx|gaussian (microfacet models)");
-      sub.add_option("--alpha", options->alpha, "Roughness alpha (microfacet models), (0, 10]")->check(number_in({0.0, 10.0, true, false}));
+      sub.add_option("--alpha", options->alpha, "Roughness alpha (microfacet models), (0, 10]")
+          ->check(number_in({0.0, 10.0, true, false}));
       sub.add_option("--masking", options->masking, "vcavity|smith-separable|smith-correlated (microfacet model)");
       sub.add_option("--theta", options->theta_deg, "Incidence polar angle, degrees [0, 90)")
           ->required()
@@ -40,7 +41,8 @@ CommandRegistration registration{
           ->check(number_in(kAzimuthDeg));
       sub.add_flag("--json", options->json, "Print one JSON object");
       sub.allow_extras();
-      sub.footer("Other model settings as --<name> value, e.g. gonio albedo --model ward-balanced --alpha 0.3 --theta 80");
+      sub.footer(
+          "Other model settings as --<name> value, e.g. gonio albedo --model ward-balanced --alpha 0.3 --theta 80");
       return [options, &sub] {
         if (!(options->theta_deg >= 0.0 && options->theta_deg < 90.0))
           throw UsageError("--theta " + std::to_string(options->theta_deg) + " deg is outside [0, 90)");

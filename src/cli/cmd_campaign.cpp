@@ -53,7 +53,8 @@ int dry_run(const campaign::Campaign& c) {
   constexpr double kAssumedRaysPerSecond = 1.5e6;  // a 2-core machine, V-groove sample, with Fresnel
   const auto estimate = campaign::estimate_duration(plan, c.instrument, move_time, kAssumedRaysPerSecond);
   std::cout << fmt::format("{}: {} points ({} to measure, {} skipped), {} light positions\n", c.file.string(),
-                           plan.points.size(), plan.measured_count(), plan.skipped_count(), plan.light_positions.size());
+                           plan.points.size(), plan.measured_count(), plan.skipped_count(),
+                           plan.light_positions.size());
   for (const auto& [reason, count] : plan.skip_reasons()) std::cout << fmt::format("  skipped {}: {}\n", count, reason);
   // The link, as the time budget of a run measures it: requests per point (a detector point: seed,
   // MOVE block, MEASURE and about two status polls each for motion and result; a hemispherical one
@@ -109,13 +110,14 @@ int run(const CampaignOptions& o) {
   }
   if (terminal) std::cerr << "\n";
   for (const auto& warning : summary.warnings) std::cerr << "warning: " << warning << "\n";
-  std::cout << fmt::format("campaign {}: {} ({} measured now, {} from the journal, {} skipped by the guard, {} failed)\n",
-                           c.name, summary.exit_status, summary.measured, summary.already_done, summary.skipped,
-                           summary.failed);
+  std::cout << fmt::format(
+      "campaign {}: {} ({} measured now, {} from the journal, {} skipped by the guard, {} failed)\n", c.name,
+      summary.exit_status, summary.measured, summary.already_done, summary.skipped, summary.failed);
   if (!summary.reason.empty()) std::cout << "reason: " << summary.reason << "\n";
   std::cout << "time: " << summary.time_budget.text() << "\n";
   const auto& dir = summary.output_directory;
-  std::cout << "results: " << (dir / "results.csv").string() << "\nrun record: " << (dir / "run.jsonl").string() << "\n";
+  std::cout << "results: " << (dir / "results.csv").string() << "\nrun record: " << (dir / "run.jsonl").string()
+            << "\n";
   for (const auto& png : summary.plots) std::cout << "plot: " << png.string() << "\n";
   if (!summary.merl_binary.empty())
     std::cout << fmt::format("MERL table: {} ({} of {} cells measured, {:.1f}%)\n", summary.merl_binary.string(),
@@ -127,7 +129,8 @@ int run(const CampaignOptions& o) {
 
 void add_common_options(CLI::App& sub, CampaignOptions& o) {
   sub.add_option("--out", o.out, "Output directory (overrides the file's output_directory)");
-  sub.add_option("--connect", o.connect, "Drive a running `gonio serve` at HOST:PORT instead of the embedded instrument");
+  sub.add_option("--connect", o.connect,
+                 "Drive a running `gonio serve` at HOST:PORT instead of the embedded instrument");
   sub.add_flag("--resume", o.resume, "Continue the campaign journaled in the output directory");
   sub.add_flag("--verbose", o.verbose, "Log every instrument command");
   sub.add_flag("--dry-run", o.dry_run, "Check the file, print the point count and an estimated duration; move nothing");

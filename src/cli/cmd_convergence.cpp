@@ -45,11 +45,11 @@ int run(const ConvergenceOptions& o) {
   std::cout << fmt::format("{:>12} {:>9} {:>9} {:>11} {:>11} {:>7} {:>7}\n", "estimator", "rays", "seconds", "rms rel",
                            "max rel", "mean z", "mean z2");
   for (const auto& r : report.rows)
-    std::cout << fmt::format("{:>12} {:>9} {:>9.4f} {:>11.3e} {:>11.3e} {:>+7.2f} {:>7.2f}\n", r.estimator, r.rays, r.seconds,
-                             r.rms_relative_error, r.max_relative_error, r.mean_z, r.mean_z2);
+    std::cout << fmt::format("{:>12} {:>9} {:>9.4f} {:>11.3e} {:>11.3e} {:>+7.2f} {:>7.2f}\n", r.estimator, r.rays,
+                             r.seconds, r.rms_relative_error, r.max_relative_error, r.mean_z, r.mean_z2);
   for (const auto& estimator : report.estimators)
-    std::cout << fmt::format("{:>12}: slope {:.3f}, time to 1 % RMS {:.4g} s\n", estimator, report.fitted_slope.at(estimator),
-                             report.seconds_to_one_percent.at(estimator));
+    std::cout << fmt::format("{:>12}: slope {:.3f}, time to 1 % RMS {:.4g} s\n", estimator,
+                             report.fitted_slope.at(estimator), report.seconds_to_one_percent.at(estimator));
   std::cout << "report: " << written.files.front().string() << "\n";
   return 0;
 }

@@ -27,15 +27,18 @@ nlohmann::json complex_json(std::complex<double> z) { return {z.real(), z.imag()
 int run(const FresnelOptions& options) {
   const bool by_index = options.eta_option->count() > 0, by_material = options.material_option->count() > 0;
   if (by_index && by_material) throw UsageError("give either --eta (with --kappa) or --material, not both");
-  if (!by_index && !by_material) throw UsageError("give the index with --eta N [--kappa K], or --material NAME --wavelength NM");
-  if (options.theta_option->count() == 0) throw UsageError("--theta DEG is required (angle of incidence from the normal)");
+  if (!by_index && !by_material)
+    throw UsageError("give the index with --eta N [--kappa K], or --material NAME --wavelength NM");
+  if (options.theta_option->count() == 0)
+    throw UsageError("--theta DEG is required (angle of incidence from the normal)");
 
   std::complex<double> eta;
   if (by_index) {
     if (options.wavelength_option->count()) throw UsageError("--wavelength only applies with --material");
     eta = {options.eta, options.kappa};
   } else {
-    if (options.kappa_option->count()) throw UsageError("--kappa only applies with --eta; a material's k comes from its table");
+    if (options.kappa_option->count())
+      throw UsageError("--kappa only applies with --eta; a material's k comes from its table");
     if (options.wavelength_option->count() == 0) throw UsageError("--material needs --wavelength NM");
     try {
       eta = materials::find_material(options.material).index_at(options.wavelength_nm);
@@ -49,7 +52,8 @@ int run(const FresnelOptions& options) {
   // cosθ as sin(90° − θ): exactly 0 at 90° and exactly 1 at 0° (cos(π/2) in double is 6e-17).
   const double cos_theta = std::sin(radians_from_degrees(90.0 - options.theta_deg));
   const bool dielectric = eta.imag() == 0.0;
-  const auto terms = dielectric ? optics::fresnel_dielectric(cos_theta, eta.real()) : optics::fresnel_conductor(cos_theta, eta);
+  const auto terms =
+      dielectric ? optics::fresnel_dielectric(cos_theta, eta.real()) : optics::fresnel_conductor(cos_theta, eta);
 
   nlohmann::json result{{"R", terms.R},
                         {"Rs", terms.Rs},
@@ -81,7 +85,8 @@ int run(const FresnelOptions& options) {
     std::cout << "R = " << terms.R << "  (Rs = " << terms.Rs << ", Rp = " << terms.Rp << ")";
     if (options.schlick) std::cout << "  Schlick R = " << schlick;
     std::cout << "  at theta = " << options.theta_deg << " deg, eta = " << eta.real() << " + " << eta.imag() << "i";
-    if (by_material) std::cout << " (" << result["material"].get<std::string>() << " at " << options.wavelength_nm << " nm)";
+    if (by_material)
+      std::cout << " (" << result["material"].get<std::string>() << " at " << options.wavelength_nm << " nm)";
     std::cout << "\n";
   }
   return 0;
@@ -96,14 +101,19 @@ CommandRegistration registration{
           "coefficients rs, rp). The index is relative (transmitted / incident): --eta N --kappa K, or\n"
           "--material NAME --wavelength NM from the tables in configs/materials (override with\n"
           "GONIO_MATERIALS_DIR). kappa = 0 is a dielectric; --schlick adds Schlick's 1994 approximation.\n");
-      options->eta_option = sub.add_option("--eta", options->eta, "Real part n of the relative index")->check(number_in(kRefractiveIndex));
-      options->kappa_option = sub.add_option("--kappa", options->kappa, "Imaginary part k of the relative index (default 0)")
-          ->check(number_in(kExtinctionIndex));
-      options->theta_option = sub.add_option("--theta", options->theta_deg, "Angle of incidence from the normal, degrees [0, 90]")
-          ->check(number_in({0.0, 90.0}));
-      options->material_option = sub.add_option("--material", options->material, "Material table name (e.g. Au, Ag, Cu, Al)");
-      options->wavelength_option = sub.add_option("--wavelength", options->wavelength_nm, "Vacuum wavelength, nm (with --material)")
-          ->check(number_in(kWavelengthNm));
+      options->eta_option = sub.add_option("--eta", options->eta, "Real part n of the relative index")
+                                ->check(number_in(kRefractiveIndex));
+      options->kappa_option =
+          sub.add_option("--kappa", options->kappa, "Imaginary part k of the relative index (default 0)")
+              ->check(number_in(kExtinctionIndex));
+      options->theta_option =
+          sub.add_option("--theta", options->theta_deg, "Angle of incidence from the normal, degrees [0, 90]")
+              ->check(number_in({0.0, 90.0}));
+      options->material_option =
+          sub.add_option("--material", options->material, "Material table name (e.g. Au, Ag, Cu, Al)");
+      options->wavelength_option =
+          sub.add_option("--wavelength", options->wavelength_nm, "Vacuum wavelength, nm (with --material)")
+              ->check(number_in(kWavelengthNm));
       sub.add_flag("--schlick", options->schlick, "Also print Schlick's approximation F0 + (1 - F0)(1 - cos)^5");
       sub.add_flag("--json", options->json, "Print one JSON object");
       return [options] { return run(*options); };

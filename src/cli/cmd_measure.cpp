@@ -132,15 +132,16 @@ int run(const MeasureOptions& o) {
     print_json(readings.size() == 1 ? readings.front() : readings);
     return 0;
   }
-  std::cout << fmt::format("{} at θi = {}°, φi = {}°, aperture {}° ({:.4g} sr), {} rays ({} sampling, {} replicates), {:.2f} s\n",
-                           o.sample.sample, o.theta_i_deg, o.phi_i_deg, o.aperture_deg, result.readings.front().solid_angle_sr,
-                           result.rays, measurement::sampling_name(result.sampling), result.replicates, result.seconds);
+  std::cout << fmt::format(
+      "{} at θi = {}°, φi = {}°, aperture {}° ({:.4g} sr), {} rays ({} sampling, {} replicates), {:.2f} s\n",
+      o.sample.sample, o.theta_i_deg, o.phi_i_deg, o.aperture_deg, result.readings.front().solid_angle_sr, result.rays,
+      measurement::sampling_name(result.sampling), result.replicates, result.seconds);
   std::cout << fmt::format("{:>8} {:>8} {:>8} {:>14} {:>12} {:>14} {:>14}\n", "theta_r", "phi_r", "nm", "brdf 1/sr",
                            "stderr", "single", "multiple");
   for (const auto& r : result.readings)
-    std::cout << fmt::format("{:>8.2f} {:>8.2f} {:>8.1f} {:>14.6g} {:>12.3g} {:>14.6g} {:>14.6g}\n", r.position.theta_deg,
-                             r.position.phi_deg, r.wavelength_nm, r.brdf.value, r.brdf.standard_error,
-                             r.single_bounce_brdf.value, r.multiple_bounce_brdf.value);
+    std::cout << fmt::format("{:>8.2f} {:>8.2f} {:>8.1f} {:>14.6g} {:>12.3g} {:>14.6g} {:>14.6g}\n",
+                             r.position.theta_deg, r.position.phi_deg, r.wavelength_nm, r.brdf.value,
+                             r.brdf.standard_error, r.single_bounce_brdf.value, r.multiple_bounce_brdf.value);
   return 0;
 }
 
@@ -157,8 +158,10 @@ CommandRegistration registration{
       sub.add_option("--phi-i", o->phi_i_deg, "Light azimuth φi, degrees (default 0)")->check(number_in(kAzimuthDeg));
       sub.add_option("--theta-r", o->theta_r_deg, "Detector polar angle θr, degrees (repeatable, pairs with --phi-r)")
           ->check(number_in(kPolarAngleDeg));
-      sub.add_option("--phi-r", o->phi_r_deg, "Detector azimuth φr, degrees (repeatable)")->check(number_in(kAzimuthDeg));
-      sub.add_option("--in-plane", o->in_plane_step_deg, "Detectors every STEP degrees across the plane of incidence, [0.1, 90]")
+      sub.add_option("--phi-r", o->phi_r_deg, "Detector azimuth φr, degrees (repeatable)")
+          ->check(number_in(kAzimuthDeg));
+      sub.add_option("--in-plane", o->in_plane_step_deg,
+                     "Detectors every STEP degrees across the plane of incidence, [0.1, 90]")
           ->check(number_in(kInPlaneStepDeg));
       sub.add_option("--aperture", o->aperture_deg, "Detector aperture half-angle β, degrees (0, 10] (default 1)")
           ->check(number_in(kApertureDeg));
@@ -173,7 +176,8 @@ CommandRegistration registration{
                      "Beam divergence half-angle δ, degrees [0, 45] (default 0: collimated); the part of the "
                      "cone below the horizon counts as missed")
           ->check(number_in(kDivergenceDeg));
-      sub.add_option("--spot", o->spot_diameter, "Beam spot diameter in sample units [0, 1e6] (finite meshes; 0: fills the sample)")
+      sub.add_option("--spot", o->spot_diameter,
+                     "Beam spot diameter in sample units [0, 1e6] (finite meshes; 0: fills the sample)")
           ->check(number_in(kSpotDiameter));
       sub.add_flag("--json", o->json, "Print JSON (an object, or an array for several detectors)");
       return [o] { return run(*o); };

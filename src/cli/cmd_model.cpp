@@ -28,7 +28,8 @@ nlohmann::json model_list_json() {
                             {"description", p.description}});
     nlohmann::json choices = nlohmann::json::array();
     for (const auto& c : entry.choices)
-      choices.push_back({{"name", c.name}, {"values", c.values}, {"default", c.default_value}, {"description", c.description}});
+      choices.push_back(
+          {{"name", c.name}, {"values", c.values}, {"default", c.default_value}, {"description", c.description}});
     list.push_back({{"name", entry.name}, {"summary", entry.summary}, {"description", model->description()},
                     {"reciprocal", model->reciprocal()}, {"energy_bounded", model->energy_bounded()},
                     {"parameters", parameters}, {"choices", choices}});
@@ -59,9 +60,11 @@ CommandRegistration registration{
       auto options = std::make_shared<ModelOptions>();
       sub.add_option("NAME", options->name, "Model name (see --list); then its settings as --<name> value");
       sub.add_flag("--list", options->list, "List the models, their choices and parameters (with --json: as JSON)");
-      sub.add_option("--theta-i", options->theta_i_deg, "Incidence polar angle, degrees [0, 90]")->check(number_in({0.0, 90.0}));
+      sub.add_option("--theta-i", options->theta_i_deg, "Incidence polar angle, degrees [0, 90]")
+          ->check(number_in({0.0, 90.0}));
       sub.add_option("--phi-i", options->phi_i_deg, "Incidence azimuth, degrees")->check(number_in(kAzimuthDeg));
-      sub.add_option("--theta-o", options->theta_o_deg, "Outgoing polar angle, degrees [0, 90]")->check(number_in({0.0, 90.0}));
+      sub.add_option("--theta-o", options->theta_o_deg, "Outgoing polar angle, degrees [0, 90]")
+          ->check(number_in({0.0, 90.0}));
       sub.add_option("--phi-o", options->phi_o_deg, "Outgoing azimuth, degrees")->check(number_in(kAzimuthDeg));
       sub.add_flag("--json", options->json, "Print one JSON object");
       sub.allow_extras();

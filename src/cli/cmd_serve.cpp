@@ -41,7 +41,8 @@ int serve(const ServeOptions& o) {
     return 0;
   }
   InstrumentConfig config;
-  const std::filesystem::path file = o.config_file.empty() ? default_instrument_config_path() : std::filesystem::path(o.config_file);
+  const std::filesystem::path file =
+      o.config_file.empty() ? default_instrument_config_path() : std::filesystem::path(o.config_file);
   try {
     config = load_instrument_config(file);
   } catch (const std::runtime_error& e) {
@@ -76,7 +77,8 @@ int serve(const ServeOptions& o) {
   std::thread waiter([&] {
     int received = 0;
     sigwait(&signals, &received);
-    if (received != SIGUSR1) spdlog::info("gonio serve: {} received, stopping", received == SIGINT ? "SIGINT" : "SIGTERM");
+    if (received != SIGUSR1)
+      spdlog::info("gonio serve: {} received, stopping", received == SIGINT ? "SIGINT" : "SIGTERM");
     server->request_stop();
   });
   server->run();

@@ -64,7 +64,8 @@ int run_trace(const TraceOptions& options) {
   const tracer::EnergyTally& energy = result.energy;
 
   nlohmann::json bounce_energy = nlohmann::json::array();
-  for (std::size_t k = 1; k < energy.bounce_energy.size(); ++k) bounce_energy.push_back(per_wavelength(energy.bounce_energy[k]));
+  for (std::size_t k = 1; k < energy.bounce_energy.size(); ++k)
+    bounce_energy.push_back(per_wavelength(energy.bounce_energy[k]));
   const tracer::TraceUsage& used = result.used;
   nlohmann::json out = {
       {"rays", result.rays},
@@ -118,11 +119,14 @@ CommandRegistration registration{
       sub.add_option("--theta-i", options->theta_i_deg, "Incident polar angle θi in degrees [0, 90)")
           ->required()
           ->check(number_in(kPolarAngleDeg));
-      sub.add_option("--phi-i", options->phi_i_deg, "Incident azimuth φi in degrees (default 0)")->check(number_in(kAzimuthDeg));
+      sub.add_option("--phi-i", options->phi_i_deg, "Incident azimuth φi in degrees (default 0)")
+          ->check(number_in(kAzimuthDeg));
       sub.add_option("--rays", options->rays, "Number of rays (default 100000)")->check(integer_in(1, kMaxRays));
-      sub.add_option("--max-bounces", options->max_bounces, "Depth cap; energy beyond it is reported as truncated (default 1000)")
+      sub.add_option("--max-bounces", options->max_bounces,
+                     "Depth cap; energy beyond it is reported as truncated (default 1000)")
           ->check(integer_in(1, kMaxBounces));
-      sub.add_option("--threads", options->threads, "Threads (default 0: all cores)")->check(integer_in(0, kMaxThreads));
+      sub.add_option("--threads", options->threads, "Threads (default 0: all cores)")
+          ->check(integer_in(0, kMaxThreads));
       sub.add_option("--seed", options->seed, "Random seed (default 1)")->check(integer_in(0, kMaxSeed));
       sub.add_flag("--json", options->json, "Print one JSON object");
       return [options] { return run_trace(*options); };

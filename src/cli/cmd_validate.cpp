@@ -30,8 +30,9 @@ int run(const ValidateOptions& o) {
   validation::ValidationSettings settings;
   if (!index.eta.empty()) settings.eta = index.eta.front();
   if (!o.sample.material.empty())
-    settings.index_label = fmt::format("{} at {} nm (η = {:.4g} + {:.4g}i)", o.sample.material, index.wavelengths_nm.front(),
-                                       index.eta.front().real(), index.eta.front().imag());
+    settings.index_label =
+        fmt::format("{} at {} nm (η = {:.4g} + {:.4g}i)", o.sample.material, index.wavelengths_nm.front(),
+                    index.eta.front().real(), index.eta.front().imag());
   settings.rays = o.rays;
   settings.seed = o.seed;
   settings.threads = o.threads;

@@ -13,13 +13,15 @@ void add_sample_options(CLI::App& sub, SampleArguments& arguments) {
   sub.add_option("--material", arguments.material, "Material table name (configs/materials), e.g. Au");
   sub.add_option("--wavelength", arguments.wavelengths_nm, "Wavelength(s) in nm for --material (repeatable)")
       ->check(number_in(kWavelengthNm));
-  sub.add_option("--eta", arguments.eta, "Real part n of the facets' relative index")->check(number_in(kRefractiveIndex));
+  sub.add_option("--eta", arguments.eta, "Real part n of the facets' relative index")
+      ->check(number_in(kRefractiveIndex));
   sub.add_option("--kappa", arguments.kappa, "Imaginary part k of the facets' relative index (default 0)")
       ->check(number_in(kExtinctionIndex));
 }
 
 FacetIndex resolve_facet_index(const SampleArguments& arguments, std::size_t max_wavelengths) {
-  if (!arguments.material.empty() && arguments.eta) throw UsageError("give either --material or --eta/--kappa, not both");
+  if (!arguments.material.empty() && arguments.eta)
+    throw UsageError("give either --material or --eta/--kappa, not both");
   if (arguments.kappa && !arguments.eta) throw UsageError("--kappa needs --eta");
   if (!arguments.material.empty() && arguments.wavelengths_nm.empty())
     throw UsageError("--material " + arguments.material + " needs --wavelength NM");

@@ -19,7 +19,9 @@ struct Interval {
   }
   // "[0, 90)", "(0, inf]"
   std::string text() const {
-    const auto bound = [](double v) { return std::isinf(v) ? std::string(v < 0 ? "-inf" : "inf") : fmt::format("{}", v); };
+    const auto bound = [](double v) {
+      return std::isinf(v) ? std::string(v < 0 ? "-inf" : "inf") : fmt::format("{}", v);
+    };
     return fmt::format("{}{}, {}{}", lo_open ? "(" : "[", bound(lo), bound(hi), hi_open ? ")" : "]");
   }
 };

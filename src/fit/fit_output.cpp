@@ -48,7 +48,8 @@ nlohmann::json model_fit_json(const ModelFit& fit) {
     if (estimate.at_bound) at_bound.push_back(estimate.name);
   }
   nlohmann::json albedo = nlohmann::json::array();
-  for (const auto& [theta, value] : fit.albedo) albedo.push_back({{"theta_i_deg", theta}, {"albedo", number_or_null(value)}});
+  for (const auto& [theta, value] : fit.albedo)
+    albedo.push_back({{"theta_i_deg", theta}, {"albedo", number_or_null(value)}});
   nlohmann::json choices = nlohmann::json::object();
   for (const auto& [name, value] : fit.choices) choices[name] = value;
   return {{"name", fit.label},
@@ -124,7 +125,8 @@ std::string fit_markdown(const FitReport& report, const std::vector<std::string>
                         wavelength.points, wavelength.seconds);
     std::string albedo_header;
     if (!wavelength.fits.empty())
-      for (const auto& [theta, value] : wavelength.fits.front().albedo) albedo_header += fmt::format(" A({:g}°) |", theta);
+      for (const auto& [theta, value] : wavelength.fits.front().albedo)
+        albedo_header += fmt::format(" A({:g}°) |", theta);
     text += "| rank | model | parameters (± standard error) | reduced χ² | rms e | max e | rms rel. | max rel. |" +
             albedo_header + " reciprocal | starts at best |\n";
     text += "|---|---|---|---|---|---|---|---|";
@@ -180,7 +182,8 @@ FitPlots write_fit_plots(const std::filesystem::path& directory, const FitReport
     for (const auto& [light, indices] : planes) {
       if (indices.size() < 3) continue;
       const auto [theta_i, phi_i, rotation] = light;
-      const std::string name = fmt::format("fit_in_plane_{}_theta_i_{:g}_phi_i_{:g}_rot_{:g}", stem, theta_i, phi_i, rotation);
+      const std::string name =
+          fmt::format("fit_in_plane_{}_theta_i_{:g}_phi_i_{:g}_rot_{:g}", stem, theta_i, phi_i, rotation);
       std::string data = "# signed_theta_r_deg value stderr (data)\n";
       double lowest = HUGE_VAL, highest = 0;  // the y range follows the data, not a model's far tail
       for (std::size_t k : indices)
@@ -211,15 +214,17 @@ FitPlots write_fit_plots(const std::filesystem::path& directory, const FitReport
                             io::gnuplot_quote(fmt::format("#{} {} (χ²_ν {:.3g})", m + 1, wavelength.fits[m].label,
                                                           wavelength.fits[m].reduced_chi2)));
       }
-      jobs.push_back(io::PlotJob{directory, name, {{name + ".dat", data}},
-                         fmt::format("set title {}\n", io::gnuplot_quote(fmt::format(
-                                                           "{} and the best fits — θi = {:g}°, φi = {:g}°, {:g} nm",
-                                                           report.quantity, theta_i, phi_i, wavelength.wavelength_nm))) +
-                         "set xlabel \"signed θ_r (deg)   (< 0: specular side)\"\nset ylabel \"BRDF (1/sr)\"\n"
-                         "set logscale y\nset format y \"10^{%L}\"\nset grid\nset xrange [-90:90]\nset xtics 15\n"
-                         "set key bottom center box opaque font \",9\"\n" +
-                         fmt::format("set yrange [{}:{}]\n", lowest / 100.0, highest * 5.0) +
-                         plot + "\n"});
+      jobs.push_back(io::PlotJob{
+          directory,
+          name,
+          {{name + ".dat", data}},
+          fmt::format("set title {}\n",
+                      io::gnuplot_quote(fmt::format("{} and the best fits — θi = {:g}°, φi = {:g}°, {:g} nm",
+                                                    report.quantity, theta_i, phi_i, wavelength.wavelength_nm))) +
+              "set xlabel \"signed θ_r (deg)   (< 0: specular side)\"\nset ylabel \"BRDF (1/sr)\"\n"
+              "set logscale y\nset format y \"10^{%L}\"\nset grid\nset xrange [-90:90]\nset xtics 15\n"
+              "set key bottom center box opaque font \",9\"\n" +
+              fmt::format("set yrange [{}:{}]\n", lowest / 100.0, highest * 5.0) + plot + "\n"});
     }
 
     // Residual maps: r = e/s at each point over (Δφ, θr), one panel per θi.
@@ -235,8 +240,8 @@ FitPlots write_fit_plots(const std::filesystem::path& directory, const FitReport
                 "set xrange [-10:370]\nset yrange [0:90]\nset xtics 90\nset ytics 30\nset grid\n"
                 "set xlabel \"φr − φi (deg)\"\nset ylabel \"θr (deg)\"\nset cblabel \"r = e/s\"\n";
       script += fmt::format("set multiplot layout {},{} title {}\n", rows, columns,
-                            io::gnuplot_quote(fmt::format("Normalized residuals, #{} {} (χ²_ν {:.3g})", m + 1, fit.label,
-                                                          fit.reduced_chi2)));
+                            io::gnuplot_quote(fmt::format("Normalized residuals, #{} {} (χ²_ν {:.3g})", m + 1,
+                                                          fit.label, fit.reduced_chi2)));
       std::size_t block = 0;
       for (double theta_i : thetas) {
         data += fmt::format("# theta_i {}\n# dphi_deg theta_r_deg residual\n", theta_i);

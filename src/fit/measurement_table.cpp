@@ -91,7 +91,8 @@ MeasurementTable read_results_csv(const std::filesystem::path& file, const std::
   for (const auto& column : needed)
     if (!column_of.count(column)) missing.push_back(column);
   if (!missing.empty())
-    throw std::runtime_error(fmt::format("{}:1: missing column(s) {} (header: {})", name, fmt::join(missing, ", "), line));
+    throw std::runtime_error(
+        fmt::format("{}:1: missing column(s) {} (header: {})", name, fmt::join(missing, ", "), line));
 
   MeasurementTable table;
   table.source = name;

@@ -159,15 +159,17 @@ const MaterialTable& find_material(const std::string& name) {
   if (auto cached = cache.find(key); cached != cache.end()) return *cached->second;
 
   const std::vector<std::string> names = available_materials();
-  const auto match = std::find_if(names.begin(), names.end(),
-                                  [&](const std::string& candidate) { return lowercase(candidate) == lowercase(name); });
+  const auto match = std::find_if(names.begin(), names.end(), [&](const std::string& candidate) {
+    return lowercase(candidate) == lowercase(name);
+  });
   if (match == names.end()) {
     std::string list;
     for (const std::string& candidate : names) list += (list.empty() ? "" : ", ") + candidate;
     throw std::invalid_argument("unknown material '" + name + "'; available: " + (list.empty() ? "none" : list) +
                                 " (in " + directory + ")");
   }
-  auto table = std::make_unique<MaterialTable>(load_material_file((std::filesystem::path(directory) / (*match + ".csv")).string()));
+  auto table = std::make_unique<MaterialTable>(
+      load_material_file((std::filesystem::path(directory) / (*match + ".csv")).string()));
   return *cache.emplace(key, std::move(table)).first->second;
 }
 

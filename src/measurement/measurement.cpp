@@ -98,7 +98,8 @@ Footprint footprint_of(const tracer::TracedSample& sample, const Beam& beam, con
   // The spot's footprint on the sample plane: an ellipse with semi-axes d/2 across the plane of
   // incidence and d/(2 cos θi) along it (the 1/cos θi growth).
   const double radius = 0.5 * beam.spot_diameter;
-  const glm::dvec2 along = glm::length(glm::dvec2(incident)) > 0.0 ? glm::normalize(glm::dvec2(incident)) : glm::dvec2(1, 0);
+  const glm::dvec2 along =
+      glm::length(glm::dvec2(incident)) > 0.0 ? glm::normalize(glm::dvec2(incident)) : glm::dvec2(1, 0);
   const glm::dvec2 across(-along.y, along.x);
   const glm::dvec2 a = along * (radius / incident.z), b = across * radius;
   // Half-extents of the ellipse's bounding box, to say whether it fits in the sample.
@@ -170,16 +171,17 @@ struct DivergentBeam {
 void validate(const MeasurementSettings& settings) {
   if (settings.replicates < 2) throw std::invalid_argument("measurement needs at least 2 replicates");
   if (settings.rays < static_cast<std::uint64_t>(settings.replicates))
-    throw std::invalid_argument("rays (" + std::to_string(settings.rays) + ") must be at least the number of replicates (" +
-                                std::to_string(settings.replicates) + ")");
+    throw std::invalid_argument("rays (" + std::to_string(settings.rays) +
+                                ") must be at least the number of replicates (" + std::to_string(settings.replicates) +
+                                ")");
   if (!settings.wavelengths_nm.empty() && settings.wavelengths_nm.size() != settings.eta.size())
     throw std::invalid_argument("one wavelength label per complex index is needed");
   if (!(settings.beam.theta_i_deg >= 0.0 && settings.beam.theta_i_deg < 90.0))
     throw std::invalid_argument("light theta " + std::to_string(settings.beam.theta_i_deg) + " deg is outside [0, 90)");
   if (!std::isfinite(settings.beam.phi_i_deg)) throw std::invalid_argument("light phi must be finite");
   if (!(settings.beam.divergence_half_angle_deg >= 0.0 && settings.beam.divergence_half_angle_deg <= 45.0))
-    throw std::invalid_argument("beam divergence half-angle " + std::to_string(settings.beam.divergence_half_angle_deg) +
-                                " deg is outside [0, 45]");
+    throw std::invalid_argument("beam divergence half-angle " +
+                                std::to_string(settings.beam.divergence_half_angle_deg) + " deg is outside [0, 45]");
 }
 
 }  // namespace
@@ -292,7 +294,8 @@ LightPositionTrace trace_light_position(const tracer::TracedSample& sample, cons
   return trace;
 }
 
-std::vector<DetectorReading> read_detectors(const LightPositionTrace& trace, const std::vector<DetectorPosition>& positions,
+std::vector<DetectorReading> read_detectors(const LightPositionTrace& trace,
+                                            const std::vector<DetectorPosition>& positions,
                                             double aperture_half_angle_deg) {
   if (positions.empty()) throw std::invalid_argument("measurement needs at least one detector position");
   std::vector<Detector> detectors;
@@ -372,7 +375,8 @@ Estimate fraction_estimate(const LightPositionTrace& trace, const std::vector<We
   WeightSums pooled;
   for (const WeightSums& sums : per_replicate) pooled.add(sums);
   e.value = pooled.sum / rays;
-  const double variance = rays > 1.0 ? std::max(0.0, pooled.sum_of_squares / rays - e.value * e.value) * rays / (rays - 1.0) : 0.0;
+  const double variance =
+      rays > 1.0 ? std::max(0.0, pooled.sum_of_squares / rays - e.value * e.value) * rays / (rays - 1.0) : 0.0;
   e.standard_error = std::sqrt(variance / rays);
   return e;
 }

@@ -154,7 +154,8 @@ struct LightPositionTrace {
 LightPositionTrace trace_light_position(const tracer::TracedSample& sample, const MeasurementSettings& settings);
 
 // Reads detectors of the given positions and aperture from a traced light position.
-std::vector<DetectorReading> read_detectors(const LightPositionTrace& trace, const std::vector<DetectorPosition>& positions,
+std::vector<DetectorReading> read_detectors(const LightPositionTrace& trace,
+                                            const std::vector<DetectorPosition>& positions,
                                             double aperture_half_angle_deg);
 
 // Φ/Φ_inc of one tally (a detector cone, a hemisphere bin) and its standard uncertainty, by the

@@ -16,8 +16,9 @@ enum class FresnelChoice { Exact, Schlick };
 // Cook & Torrance 1981 (SIGGRAPH) as published, and the modern form (Walter et al. 2007): see cook_torrance.h.
 class CookTorranceBrdf final : public FormulaBrdf<CookTorranceBrdf> {
  public:
-  CookTorranceBrdf(CookTorranceForm form, FresnelChoice fresnel, std::shared_ptr<const optics::MicrofacetDistribution> d,
-                   double kd, double ks, std::complex<double> eta)
+  CookTorranceBrdf(CookTorranceForm form, FresnelChoice fresnel,
+                   std::shared_ptr<const optics::MicrofacetDistribution> d, double kd, double ks,
+                   std::complex<double> eta)
       : form_(form),
         fresnel_(fresnel),
         microfacet_(std::move(d), optics::MaskingModel::VCavity),

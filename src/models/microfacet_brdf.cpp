@@ -118,7 +118,8 @@ std::unique_ptr<BrdfModel> make_microfacet_model(const ChoiceValues& given) {
   const std::string masking = choice_value("microfacet", masking_choice("smith-correlated"), given);
   for (const auto& [name, value] : given)
     if (name != "distribution" && name != "masking")
-      throw std::invalid_argument("model microfacet has no choice '" + name + "'; valid choices: distribution, masking");
+      throw std::invalid_argument("model microfacet has no choice '" + name +
+                                  "'; valid choices: distribution, masking");
   ModelTraits traits{
       .name = "microfacet",
       .description =

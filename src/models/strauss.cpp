@@ -24,11 +24,14 @@ class StraussBrdf final : public FormulaBrdf<StraussBrdf> {
     // shadowing G, which vanishes as 1 − x at grazing, keeps its relative accuracy there.
     const T quarter_turn = pi<T>() / T(2);
     auto x_of = [&](const Vec3<T>& w) { return clamp(atan2(hypot(w.x, w.y), w.z) / quarter_turn, T(0), T(1)); };
-    auto complement_of = [&](const Vec3<T>& w) { return clamp(atan2(w.z, hypot(w.x, w.y)) / quarter_turn, T(0), T(1)); };
+    auto complement_of = [&](const Vec3<T>& w) {
+      return clamp(atan2(w.z, hypot(w.x, w.y)) / quarter_turn, T(0), T(1));
+    };
     const T x_i = x_of(wi);
     const T fresnel_i = strauss_fresnel(x_i);
     const T rn = (T(1) - t) - rd;
-    const T j = fresnel_i * strauss_shadow_of_complement(complement_of(wi)) * strauss_shadow_of_complement(complement_of(wo));
+    const T j =
+        fresnel_i * strauss_shadow_of_complement(complement_of(wi)) * strauss_shadow_of_complement(complement_of(wo));
     const T rj = min(T(1), rn + (rn + T(kStraussKj)) * j);
     const T cs = T(1) + m * (T(1) - fresnel_i) * (c - T(1));
     const T specular = cosine_power(cosines_to_mirror(wi, wo), T(3) / (T(1) - s)) * rj * cs;  // Qs

@@ -24,7 +24,8 @@ template <class... Args> std::string text(const Args&... args) {
 }  // namespace
 
 double regularized_gamma_q(double a, double x) {
-  if (!(a > 0) || !(x >= 0)) throw std::invalid_argument(text("regularized_gamma_q: need a > 0, x >= 0, got a = ", a, ", x = ", x));
+  if (!(a > 0) || !(x >= 0))
+    throw std::invalid_argument(text("regularized_gamma_q: need a > 0, x >= 0, got a = ", a, ", x = ", x));
   if (x == 0) return 1;
   const double log_prefactor = -x + a * std::log(x) - std::lgamma(a);
   constexpr double kEpsilon = 1e-16;
@@ -58,14 +59,15 @@ double regularized_gamma_q(double a, double x) {
 
 double chi_square_p_value(double statistic, int degrees_of_freedom) {
   if (degrees_of_freedom <= 0)
-    throw std::invalid_argument(text("chi_square_p_value: degrees of freedom must be positive, got ", degrees_of_freedom));
+    throw std::invalid_argument(
+        text("chi_square_p_value: degrees of freedom must be positive, got ", degrees_of_freedom));
   return regularized_gamma_q(0.5 * degrees_of_freedom, 0.5 * std::max(0.0, statistic));
 }
 
 double sidak_significance(double significance, int test_count) {
   if (!(significance > 0 && significance < 1) || test_count < 1)
-    throw std::invalid_argument(text("sidak_significance: need 0 < significance < 1 and test_count >= 1, got ", significance,
-                                     ", ", test_count));
+    throw std::invalid_argument(text("sidak_significance: need 0 < significance < 1 and test_count >= 1, got ",
+                                     significance, ", ", test_count));
   return 1 - std::pow(1 - significance, 1.0 / test_count);
 }
 
@@ -142,9 +144,9 @@ ChiSquareResult chi_square_direction_test(const DirectionSampler& sampler, const
                                           const DirectionChiSquareOptions& options) {
   if (options.theta_bins < 1 || options.phi_bins < 1 || !(options.theta_max_rad > 0 && options.theta_max_rad <= kPi) ||
       options.sample_count == 0 || options.quadrature_order < 1)
-    throw std::invalid_argument(text("chi_square_direction_test: bad options (theta_bins ", options.theta_bins, ", phi_bins ",
-                                     options.phi_bins, ", theta_max_rad ", options.theta_max_rad, ", sample_count ",
-                                     options.sample_count, ")"));
+    throw std::invalid_argument(text("chi_square_direction_test: bad options (theta_bins ", options.theta_bins,
+                                     ", phi_bins ", options.phi_bins, ", theta_max_rad ", options.theta_max_rad,
+                                     ", sample_count ", options.sample_count, ")"));
   const bool has_overflow_cell = options.theta_max_rad < kPi;
   const std::size_t histogram_cells = std::size_t(options.theta_bins) * options.phi_bins;
   std::vector<double> observed(histogram_cells + (has_overflow_cell ? 1 : 0), 0.0);
@@ -178,7 +180,8 @@ ChiSquareResult chi_square_direction_test(const DirectionSampler& sampler, const
       continue;
     }
     const std::size_t phi_bin = std::min<std::size_t>(options.phi_bins - 1, std::size_t(phi_of(w) / phi_step));
-    observed[std::min<std::size_t>(theta_bin, options.theta_bins - 1) * options.phi_bins + phi_bin] += 1;  // θ = π: last row
+    observed[std::min<std::size_t>(theta_bin, options.theta_bins - 1) * options.phi_bins + phi_bin] +=
+        1;  // θ = π: last row
   }
 
   const auto rule = gauss_legendre<double>(options.quadrature_order);
@@ -199,8 +202,9 @@ ChiSquareResult chi_square_direction_test(const DirectionSampler& sampler, const
       double probability = 0;
       for (int a = 0; a < kSub; ++a)
         for (int b = 0; b < kSub; ++b)
-          probability += integrate_cell(pdf, rule, (i + double(a) / kSub) * theta_step, (i + double(a + 1) / kSub) * theta_step,
-                                        (j + double(b) / kSub) * phi_step, (j + double(b + 1) / kSub) * phi_step, bad_pdf);
+          probability +=
+              integrate_cell(pdf, rule, (i + double(a) / kSub) * theta_step, (i + double(a + 1) / kSub) * theta_step,
+                             (j + double(b) / kSub) * phi_step, (j + double(b + 1) / kSub) * phi_step, bad_pdf);
       expected[index] = options.sample_count * probability;
     }
   if (has_overflow_cell) {
@@ -210,8 +214,9 @@ ChiSquareResult chi_square_direction_test(const DirectionSampler& sampler, const
     double probability = 0;
     for (int i = 0; i < kThetaPanels; ++i)
       for (int j = 0; j < kPhiPanels; ++j)
-        probability += integrate_cell(pdf, rule, options.theta_max_rad + i * step, options.theta_max_rad + (i + 1) * step,
-                                      j * 2 * kPi / kPhiPanels, (j + 1) * 2 * kPi / kPhiPanels, bad_pdf);
+        probability +=
+            integrate_cell(pdf, rule, options.theta_max_rad + i * step, options.theta_max_rad + (i + 1) * step,
+                           j * 2 * kPi / kPhiPanels, (j + 1) * 2 * kPi / kPhiPanels, bad_pdf);
     expected[histogram_cells] = options.sample_count * probability;
   }
   if (bad_pdf) {

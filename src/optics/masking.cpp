@@ -8,7 +8,8 @@ MaskingModel masking_model_from_name(const std::string& name) {
   if (name == "vcavity") return MaskingModel::VCavity;
   if (name == "smith-separable") return MaskingModel::SmithSeparable;
   if (name == "smith-correlated") return MaskingModel::SmithCorrelated;
-  throw std::invalid_argument("unknown masking model '" + name + "' (choose vcavity, smith-separable or smith-correlated)");
+  throw std::invalid_argument("unknown masking model '" + name +
+                              "' (choose vcavity, smith-separable or smith-correlated)");
 }
 
 std::string masking_model_name(MaskingModel model) {

@@ -35,7 +35,8 @@ namespace {
 void require_upper_hemisphere(const glm::dvec3& w, const char* who) {
   if (!(w.z >= 0)) {
     std::ostringstream message;
-    message << who << ": visible normals need a direction with z >= 0, got (" << w.x << ", " << w.y << ", " << w.z << ")";
+    message << who << ": visible normals need a direction with z >= 0, got (" << w.x << ", " << w.y << ", " << w.z
+            << ")";
     throw std::invalid_argument(message.str());
   }
 }
@@ -122,7 +123,8 @@ double checked_alpha(double alpha, const char* what, const std::string& distribu
 // Beckmann
 
 BeckmannDistribution::BeckmannDistribution(double alpha_x, double alpha_y)
-    : alpha_x_(checked_alpha(alpha_x, "alpha_x", "beckmann")), alpha_y_(checked_alpha(alpha_y, "alpha_y", "beckmann")) {}
+    : alpha_x_(checked_alpha(alpha_x, "alpha_x", "beckmann")),
+      alpha_y_(checked_alpha(alpha_y, "alpha_y", "beckmann")) {}
 
 double BeckmannDistribution::projected_area(const glm::dvec3& w) const {
   return w.z >= 0 ? beckmann_projected_area(w.x, w.y, w.z, alpha_x_, alpha_y_) : 0.0;
@@ -206,11 +208,13 @@ GaussianDistribution::GaussianDistribution(double width)
   cdf_.resize(kGaussianCdfCells + 1, 0.0);
   const double step = theta_end_ / kGaussianCdfCells;
   for (std::size_t k = 0; k < kGaussianCdfCells; ++k)
-    cdf_[k + 1] = cdf_[k] + numerics::integrate([&](double t) { return pdf_theta(t); }, k * step, (k + 1) * step, cdf_rule());
+    cdf_[k + 1] =
+        cdf_[k] + numerics::integrate([&](double t) { return pdf_theta(t); }, k * step, (k + 1) * step, cdf_rule());
 }
 
 double GaussianDistribution::pdf_theta(double theta) const {
-  return kPi * normalization_ * std::exp(-(theta / width_) * (theta / width_)) * std::sin(2 * theta);  // 2 cos θ sin θ = sin 2θ
+  return kPi * normalization_ * std::exp(-(theta / width_) * (theta / width_)) *
+         std::sin(2 * theta);  // 2 cos θ sin θ = sin 2θ
 }
 
 double GaussianDistribution::Lambda(const glm::dvec3& w) const {
@@ -227,8 +231,8 @@ double GaussianDistribution::projected_area(const glm::dvec3& w) const {
 // two or three steps reach rounding. φ uniform.
 glm::dvec3 GaussianDistribution::sample_normal(const glm::dvec2& u) const {
   const double target = u.x * cdf_.back();
-  const std::size_t cell =
-      std::min<std::size_t>(kGaussianCdfCells - 1, std::upper_bound(cdf_.begin(), cdf_.end(), target) - cdf_.begin() - 1);
+  const std::size_t cell = std::min<std::size_t>(kGaussianCdfCells - 1,
+                                                 std::upper_bound(cdf_.begin(), cdf_.end(), target) - cdf_.begin() - 1);
   const double step = theta_end_ / kGaussianCdfCells;
   const double start = cell * step;
   double lo = start, hi = start + step;

@@ -90,9 +90,9 @@ class GgxDistribution final : public MicrofacetDistribution {
 // The seed lecture's D = c exp(−(θ/m)²), m = alpha (isotropic only), c exact by quadrature.
 // Λ has no closed form: each call integrates it (gaussian_lambda_cos: ~1e-13 relative, a few
 // hundred exp/sin evaluations, i.e. 10-40 µs — fine for tests and quadrature, not for inner
-// loops of a tracer, which only samples D; a tabulated Λ would be the next step if needed). D cos θ is sampled by a tabulated CDF over θ (1024
-// cells), refined per sample by Newton iteration on the exact CDF (~1-2 µs per sample). No visible-normal sampler is known for it:
-// has_visible_normal_sampling() is false and sample_visible_normal throws.
+// loops of a tracer, which only samples D; a tabulated Λ would be the next step if needed). D cos θ is sampled by a
+// tabulated CDF over θ (1024 cells), refined per sample by Newton iteration on the exact CDF (~1-2 µs per sample). No
+// visible-normal sampler is known for it: has_visible_normal_sampling() is false and sample_visible_normal throws.
 class GaussianDistribution final : public MicrofacetDistribution {
  public:
   explicit GaussianDistribution(double width);

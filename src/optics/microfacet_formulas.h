@@ -132,7 +132,8 @@ template <class T> T gaussian_normalization(T width) {
   using namespace math;
   static const numerics::QuadratureRule<T> rule = numerics::gauss_legendre<T>(40);
   const T t_end = min(pi<T>() / (T(2) * width), T(10));
-  const T integral = numerics::integrate([&](T t) { return exp(-t * t) * sin(T(2) * width * t); }, T(0), t_end, rule, 8);
+  const T integral =
+      numerics::integrate([&](T t) { return exp(-t * t) * sin(T(2) * width * t); }, T(0), t_end, rule, 8);
   return T(1) / (pi<T>() * width * integral);
 }
 

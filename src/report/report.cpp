@@ -84,7 +84,8 @@ std::string sample_section(const RunFacts& run) {
                     run.material == "none" ? "none (Fresnel factor 1)" : run.material,
                     value_text(run.sample.value("wavelengths_nm", json::array())));
   const json instrument = run.start.value("instrument", json::object());
-  for (const auto& [key, value] : instrument.items()) md += fmt::format("| instrument: {} | {} |\n", key, value_text(value));
+  for (const auto& [key, value] : instrument.items())
+    md += fmt::format("| instrument: {} | {} |\n", key, value_text(value));
   md += fmt::format("| campaign file | `{}` (sha256 {}) |\n", run.campaign.value("file", "?"),
                     run.campaign.value("sha256", "?"));
   md += fmt::format("| seeds | {} |\n", value_text(run.start.value("seeds", json::object())));

@@ -119,7 +119,8 @@ void add_microfacet_checks(StabilityReport& report) {
             return describe_dist() + fmt::format(" wi=({:.17g},{:.17g},{:.17g}) wo=({:.17g},{:.17g},{:.17g})", wi.x,
                                                  wi.y, wi.z, wo.x, wo.y, wo.z);
           };
-          if (!gaussian || offset_rad == 0.0) d_half_check.record(D_of<double>(dist, hd), D_of<quad>(dist, hq), describe);
+          if (!gaussian || offset_rad == 0.0)
+            d_half_check.record(D_of<double>(dist, hd), D_of<quad>(dist, hq), describe);
           vcavity_check.record(vcavity_of<double>(wi, wo, hd), vcavity_of<quad>(wi, wo, hq), describe);
           if (gaussian) continue;  // Gaussian Λ covered above; the pairs would repeat its cost
           const double li = lambda_of<double>(dist, to<double>(wi)), lo = lambda_of<double>(dist, to<double>(wo));

@@ -67,7 +67,8 @@ struct DirectionPair {
 // 1e-9, 1e-6 rad and 0.1, 1, 3 lobe widths off the mirror in θ and in φ, and a few general ones
 // (normal, 45°, 89.9999°, 90°).
 std::vector<DirectionPair> direction_pairs(double lobe_width, bool anisotropic) {
-  const std::vector<double> phis_deg = anisotropic ? std::vector<double>{0.0, 30.0, 90.0, 135.0} : std::vector<double>{30.0};
+  const std::vector<double> phis_deg =
+      anisotropic ? std::vector<double>{0.0, 30.0, 90.0, 135.0} : std::vector<double>{30.0};
   std::vector<DirectionPair> pairs;
   for (double theta_i_deg : extreme_angles_deg()) {
     for (double phi_i_deg : phis_deg) {

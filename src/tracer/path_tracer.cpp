@@ -962,7 +962,8 @@ TraceResult trace(const TraceTarget& target, const TraceSettings& settings) {
   if (settings.eta.empty() || target.response == SurfaceResponse::Lambertian) {
     return run_blocks(target, settings, UnitReflectance{std::max<std::size_t>(settings.eta.size(), 1)});
   }
-  if (settings.eta.size() == 1) return run_blocks(target, settings, FresnelOneWavelength{ConductorReflectance(settings.eta[0])});
+  if (settings.eta.size() == 1)
+    return run_blocks(target, settings, FresnelOneWavelength{ConductorReflectance(settings.eta[0])});
   FresnelSpectral spectral;
   for (const auto& eta : settings.eta) spectral.fresnel.emplace_back(eta);
   return run_blocks(target, settings, spectral);

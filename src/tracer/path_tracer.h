@@ -123,7 +123,9 @@ struct EntryStrata {
   std::uint64_t x = 1, y = 1;
   glm::dvec2 point(std::uint64_t ray, glm::dvec2 jitter) const {
     if (ray >= x * y) return jitter;
-    if (y == 1) return {(static_cast<double>(ray) + jitter.x) / static_cast<double>(x), jitter.y};  // ray / x = 0: no integer division
+    if (y == 1)
+      return {(static_cast<double>(ray) + jitter.x) / static_cast<double>(x),
+              jitter.y};  // ray / x = 0: no integer division
     return {(static_cast<double>(ray % x) + jitter.x) / static_cast<double>(x),
             (static_cast<double>(ray / x) + jitter.y) / static_cast<double>(y)};
   }

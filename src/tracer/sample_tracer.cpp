@@ -48,7 +48,8 @@ TracedSample::TracedSample(const EmbreeDevice& device, const geometry::Microsurf
     target_.lambertian_albedo = surface.lambertian_albedo;
   }
   if (surface.kind == Kind::VCavity) {
-    if (!distribution_) throw std::invalid_argument("TracedSample: V-cavity sample '" + surface.spec + "' has no distribution");
+    if (!distribution_)
+      throw std::invalid_argument("TracedSample: V-cavity sample '" + surface.spec + "' has no distribution");
     const optics::MicrofacetDistribution* distribution = distribution_.get();
     target_.frame_per_ray = [distribution](glm::dvec2 u) {
       return frame_of(geometry::sample_vcavity(*distribution, {u.x, u.y}));

@@ -118,7 +118,8 @@ SurfaceScene::SurfaceScene(const EmbreeDevice& device, const geometry::TriMesh& 
   }
   tile_triangles_ = triangles_.size();
   glm::dvec3 area_weighted_normal(0.0);
-  for (const auto& c : triangles_) area_weighted_normal += glm::cross(points_[c[1]] - points_[c[0]], points_[c[2]] - points_[c[0]]);
+  for (const auto& c : triangles_)
+    area_weighted_normal += glm::cross(points_[c[1]] - points_[c[0]], points_[c[2]] - points_[c[0]]);
   orientation_ = area_weighted_normal.z < 0.0 ? -1.0 : 1.0;
   normals_.resize(tile_triangles_);
   constant_along_y_ = true;
@@ -180,7 +181,8 @@ glm::dvec3 SurfaceScene::normal_of(const std::array<std::uint32_t, 3>& c) const 
   return length > 0.0 ? orientation_ * cross / length : glm::dvec3(0.0);  // degenerate: never front-facing
 }
 
-bool SurfaceScene::faces_concave(std::uint32_t triangle, const glm::dvec3& other_normal, const glm::dvec3& other_corner) const {
+bool SurfaceScene::faces_concave(std::uint32_t triangle, const glm::dvec3& other_normal,
+                                 const glm::dvec3& other_corner) const {
   if (other_normal == glm::dvec3(0.0)) return false;
   if (glm::length(other_normal - normals_[triangle]) < 1e-12) return false;  // coplanar: never hit after a bounce
   // Concave: some corner of `triangle` lies in front of the other's plane.
@@ -198,7 +200,8 @@ bool SurfaceScene::faces_concave(std::uint32_t triangle, const glm::dvec3& other
 // the others, and in the neighbour list it is tested in double near its border. A 1D grating's
 // border across its grooves has no such valley (the facet sharing the border edge is coplanar),
 // so a grating tile gets no copies.
-std::vector<std::vector<std::uint32_t>> SurfaceScene::add_border_copies(const std::vector<std::vector<std::uint32_t>>& at_vertex) {
+std::vector<std::vector<std::uint32_t>> SurfaceScene::add_border_copies(
+    const std::vector<std::vector<std::uint32_t>>& at_vertex) {
   const glm::dvec2 period = this->period();
   // Vertices on the wrap planes, by position (exact: float coordinates).
   struct PositionHash {  // std::hash<double> gives 0.0 and −0.0 the same hash, as == has them equal
@@ -230,7 +233,8 @@ std::vector<std::vector<std::uint32_t>> SurfaceScene::add_border_copies(const st
         // A corner p whose twin p − shift can be a tile vertex lies on the wrap plane the shift
         // crosses (the upper x plane for sx = 1, ...). An edge across the border needs two.
         const auto crosses = [&](const glm::dvec3& p) {
-          return (sx == 0 || p.x == (sx > 0 ? upper_.x : lower_.x)) && (sy == 0 || p.y == (sy > 0 ? upper_.y : lower_.y));
+          return (sx == 0 || p.x == (sx > 0 ? upper_.x : lower_.x)) &&
+                 (sy == 0 || p.y == (sy > 0 ? upper_.y : lower_.y));
         };
         int crossing_corners = 0;
         for (const std::uint32_t vertex : triangles_[triangle]) crossing_corners += crosses(points_[vertex]) ? 1 : 0;
@@ -244,7 +248,8 @@ std::vector<std::vector<std::uint32_t>> SurfaceScene::add_border_copies(const st
           const auto found = border_vertices.find({p.x, p.y, p.z});
           if (found == border_vertices.end()) continue;
           const std::size_t first = touching.size();
-          for (const std::uint32_t twin : found->second) touching.insert(touching.end(), at_vertex[twin].begin(), at_vertex[twin].end());
+          for (const std::uint32_t twin : found->second)
+            touching.insert(touching.end(), at_vertex[twin].begin(), at_vertex[twin].end());
           std::sort(touching.begin() + first, touching.end());
           touching.erase(std::unique(touching.begin() + first, touching.end()), touching.end());
         }
@@ -307,7 +312,8 @@ void SurfaceScene::prepare_tracing_records(const std::vector<std::vector<std::ui
 
   // Float rounding of a point of the scene (all three coordinates at the largest magnitude).
   double largest_coordinate = 0.0;
-  for (const glm::dvec3& p : points_) largest_coordinate = std::max({largest_coordinate, std::abs(p.x), std::abs(p.y), std::abs(p.z)});
+  for (const glm::dvec3& p : points_)
+    largest_coordinate = std::max({largest_coordinate, std::abs(p.x), std::abs(p.y), std::abs(p.z)});
   const double rounding = std::sqrt(3.0) * std::ldexp(largest_coordinate, -23);
   lift_ = 4.0 * rounding;
   near_border_distance_ = kNearBorderRelative * scale_;

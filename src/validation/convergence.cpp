@@ -67,9 +67,10 @@ CaseDefinition flat_conductor() {
 CaseDefinition vcavity() {
   CaseDefinition c;
   c.spec = "vcavity:distribution=beckmann,alpha=0.3";
-  c.description = "V-cavity, Beckmann α = 0.3, gold (Au, 550 nm), θi = 30°, in-plane detectors β = 2° every 10° over the "
-                  "lobe (signed θr −80°..20°): single-bounce BRDF = F(ωi·h) D G_vcavity / (4 cos θi cos θo) averaged over "
-                  "the detector cone";
+  c.description =
+      "V-cavity, Beckmann α = 0.3, gold (Au, 550 nm), θi = 30°, in-plane detectors β = 2° every 10° over the "
+      "lobe (signed θr −80°..20°): single-bounce BRDF = F(ωi·h) D G_vcavity / (4 cos θi cos θo) averaged over "
+      "the detector cone";
   c.estimators = {"random", "sobol-entry", "sobol"};
   const auto eta = gold_at_550nm();
   const auto distribution = optics::make_distribution("beckmann", 0.3);
@@ -94,9 +95,10 @@ CaseDefinition mirror_grating() {
   CaseDefinition c;
   const double facet_angle = 30.0;
   c.spec = fmt::format("vgroove:angle={}", facet_angle);
-  c.description = "symmetric V-groove grating, facet angle 30°, gold (Au, 550 nm), θi = 10° and 40° in the plane across the "
-                  "grooves: a detector (β = 0.5°) at each exit direction reads the closed-form exit energy "
-                  "(exact 2D paths between breakpoints, Π F over each path's bounces)";
+  c.description =
+      "symmetric V-groove grating, facet angle 30°, gold (Au, 550 nm), θi = 10° and 40° in the plane across the "
+      "grooves: a detector (β = 0.5°) at each exit direction reads the closed-form exit energy "
+      "(exact 2D paths between breakpoints, Π F over each path's bounces)";
   c.estimators = {"random", "sobol"};
   const auto eta = gold_at_550nm();
   for (double theta_i : {10.0, 40.0}) {
@@ -106,7 +108,8 @@ CaseDefinition mirror_grating() {
     light.settings.eta = {eta};
     // Exits of the same direction (different bounce counts) land in the same detector.
     std::vector<std::pair<glm::dvec3, double>> directions;
-    for (const GratingExit& exit : mirror_grating_exits(radians_from_degrees(facet_angle), radians_from_degrees(theta_i), eta)) {
+    for (const GratingExit& exit :
+         mirror_grating_exits(radians_from_degrees(facet_angle), radians_from_degrees(theta_i), eta)) {
       auto same = std::find_if(directions.begin(), directions.end(),
                                [&](const auto& d) { return glm::length(d.first - exit.direction) < 1e-9; });
       if (same == directions.end())
@@ -206,7 +209,8 @@ ConvergenceReport run_convergence(const std::string& case_name, const Convergenc
         const auto result = measurement::measure(sample, s);
         row.seconds += result.seconds;
         for (std::size_t d = 0; d < result.readings.size(); ++d) {
-          const auto& estimate = light.single_bounce ? result.readings[d].single_bounce_brdf : result.readings[d].signal;
+          const auto& estimate =
+              light.single_bounce ? result.readings[d].single_bounce_brdf : result.readings[d].signal;
           const double truth = light.truth[d];
           const double relative = (estimate.value - truth) / truth;
           sum_e2 += relative * relative;
@@ -264,10 +268,11 @@ WrittenFiles write_convergence_report(const ConvergenceReport& report, const std
   for (const auto& estimator : report.estimators) {
     data += "# " + estimator + "\n";
     for (const auto& r : report.rows)
-      if (r.estimator == estimator) data += fmt::format("{} {} {} {}\n", r.seconds, r.rms_relative_error, r.max_relative_error, r.rays);
+      if (r.estimator == estimator)
+        data += fmt::format("{} {} {} {}\n", r.seconds, r.rms_relative_error, r.max_relative_error, r.rays);
     data += "\n\n";
-    clauses += fmt::format("{}\"{}.dat\" index {} using 1:2 with linespoints pt 7 lw 2 title {}", block == 0 ? "plot " : ", \\\n     ",
-                           stem, block, io::gnuplot_quote(estimator + " (RMS)"));
+    clauses += fmt::format("{}\"{}.dat\" index {} using 1:2 with linespoints pt 7 lw 2 title {}",
+                           block == 0 ? "plot " : ", \\\n     ", stem, block, io::gnuplot_quote(estimator + " (RMS)"));
     ++block;
   }
   const ConvergenceRow* anchor = nullptr;
@@ -292,15 +297,16 @@ WrittenFiles write_convergence_report(const ConvergenceReport& report, const std
                     "Seconds are the wall time of the traces.\n\n",
                     report.sample_spec, report.threads, report.load_average);
   md += fmt::format(
-      "Estimators: `random` = plain Monte Carlo (Philox), error bar from the per-ray variance; `sobol` = Owen-scrambled "
+      "Estimators: `random` = plain Monte Carlo (Philox), error bar from the per-ray variance; `sobol` = "
+      "Owen-scrambled "
       "Sobol entry points (and V-cavity draws, and divergent-beam directions), error bar from {} independent "
       "randomizations; `sobol-entry` = Sobol entry points with the V-cavities drawn at random.\n\n",
       measurement::kDefaultReplicates);
   md += "| estimator | rays | seconds | RMS rel. error | max rel. error | mean z | mean z² | readings |\n";
   md += "|---|---:|---:|---:|---:|---:|---:|---:|\n";
   for (const auto& r : report.rows)
-    md += fmt::format("| {} | {} | {:.4f} | {:.3e} | {:.3e} | {:+.2f} | {:.2f} | {} |\n", r.estimator, r.rays, r.seconds,
-                      r.rms_relative_error, r.max_relative_error, r.mean_z, r.mean_z2, r.readings);
+    md += fmt::format("| {} | {} | {:.4f} | {:.3e} | {:.3e} | {:+.2f} | {:.2f} | {} |\n", r.estimator, r.rays,
+                      r.seconds, r.rms_relative_error, r.max_relative_error, r.mean_z, r.mean_z2, r.readings);
   md += "\n| estimator | fitted slope d log(error)/d log(t) | time to 1 % RMS (s) |\n|---|---:|---:|\n";
   for (const auto& estimator : report.estimators) {
     const double slope = report.fitted_slope.at(estimator), seconds = report.seconds_to_one_percent.at(estimator);

@@ -33,7 +33,8 @@ double vcavity_single_bounce_brdf(const optics::MicrofacetDistribution& distribu
 }
 
 double vcavity_single_bounce_brdf_fresnel_at_theta_i(const optics::MicrofacetDistribution& distribution,
-                                                     const FacetIndex& eta, const glm::dvec3& wi, const glm::dvec3& wo) {
+                                                     const FacetIndex& eta, const glm::dvec3& wi,
+                                                     const glm::dvec3& wo) {
   if (!(wi.z > 0.0) || !(wo.z > 0.0)) return 0.0;
   const glm::dvec3 h = glm::normalize(wi + wo);
   const double F_micro = fresnel_reflectance(eta, glm::dot(wi, h));
@@ -72,7 +73,8 @@ const numerics::QuadratureRule<double>& cone_rule() {
 }
 }  // namespace
 
-double cone_average(const std::function<double(const glm::dvec3& w)>& g, const glm::dvec3& axis, double half_angle_rad) {
+double cone_average(const std::function<double(const glm::dvec3& w)>& g, const glm::dvec3& axis,
+                    double half_angle_rad) {
   const auto& rule = cone_rule();
   double sum = 0.0;
   // Two panels in u.x and four in u.y: a kink of g (e.g. where G_vcavity's min switches) costs
@@ -117,7 +119,8 @@ GroovePath trace_groove(double facet_angle, glm::dvec2 direction, double x0, con
   const double h = 0.5 * std::tan(facet_angle), wall_length = 0.5 / std::cos(facet_angle);
   const glm::dvec2 walls[2] = {{std::cos(facet_angle), std::sin(facet_angle)},     // right wall, apex to rim
                                {-std::cos(facet_angle), std::sin(facet_angle)}};   // left wall
-  const glm::dvec2 normals[2] = {{-std::sin(facet_angle), std::cos(facet_angle)}, {std::sin(facet_angle), std::cos(facet_angle)}};
+  const glm::dvec2 normals[2] = {{-std::sin(facet_angle), std::cos(facet_angle)},
+                                 {std::sin(facet_angle), std::cos(facet_angle)}};
   glm::dvec2 p(x0, h), d = direction;
   GroovePath path;
   int last = -1;

@@ -134,7 +134,8 @@ void compare_microfacet(const tracer::TracedSample& sample, const optics::Microf
       auto G_of = [&](optics::MaskingModel m, const glm::dvec3& wo) {
         return optics::masking_shadowing(m, distribution, wi, wo, glm::normalize(wi + wo));
       };
-      const double fd = average([&](const glm::dvec3& wo) { return fresnel_distribution_term(distribution, v.eta, wi, wo); });
+      const double fd =
+          average([&](const glm::dvec3& wo) { return fresnel_distribution_term(distribution, v.eta, wi, wo); });
       const double with_model = average([&](const glm::dvec3& wo) {
         return fresnel_distribution_term(distribution, v.eta, wi, wo) * G_of(model, wo);
       });
@@ -193,8 +194,8 @@ void vcavity_checks(const tracer::TracedSample& sample, const optics::Microfacet
       {"The Cook-Torrance 1981 π-form (D without 1/π, π instead of 4) does not match",
        fmt::format("f_1981 / f_modern is one constant (evaluated through the model registry) and its mean z² > {}",
                    kRejectMeanZ2),
-       fmt::format("f_1981 / f_modern = {:.6g}; mean z² against the 1981 form = {:.4g}", report.cook_torrance_1981_factor,
-                   n1981 ? sum_z2_1981 / n1981 : 0.0),
+       fmt::format("f_1981 / f_modern = {:.6g}; mean z² against the 1981 form = {:.4g}",
+                   report.cook_torrance_1981_factor, n1981 ? sum_z2_1981 / n1981 : 0.0),
        n1981 > 0 && sum_z2_1981 / n1981 > kRejectMeanZ2});
 
   // Extracted G (the same readings, divided by F D/(4 cos cos)): its error in G units.
@@ -205,12 +206,12 @@ void vcavity_checks(const tracer::TracedSample& sample, const optics::Microfacet
       const double dG = c.extracted_G.value - c.model_G;
       max_dG = std::max(max_dG, std::abs(dG)), sum_dG2 += dG * dG, ++nG;
     }
-  report.checks.push_back({"Extracted G = f1 / (F D/(4 cos θi cos θo)) equals G_vcavity",
-                           fmt::format("same readings as the BRDF check (mean z² < {:.3f}); G errors reported",
-                                       max_mean_z2(all.count)),
-                           fmt::format("{} readings with G > 0.05: RMS |G_extracted − G_vcavity| = {:.4f}, max {:.4f}", nG,
-                                       nG ? std::sqrt(sum_dG2 / nG) : 0.0, max_dG),
-                           nG > 0 && all.mean_z2() < max_mean_z2(all.count)});
+  report.checks.push_back(
+      {"Extracted G = f1 / (F D/(4 cos θi cos θo)) equals G_vcavity",
+       fmt::format("same readings as the BRDF check (mean z² < {:.3f}); G errors reported", max_mean_z2(all.count)),
+       fmt::format("{} readings with G > 0.05: RMS |G_extracted − G_vcavity| = {:.4f}, max {:.4f}", nG,
+                   nG ? std::sqrt(sum_dG2 / nG) : 0.0, max_dG),
+       nG > 0 && all.mean_z2() < max_mean_z2(all.count)});
 
   // The highlight follows F at the microfacet angle. Shown with glass whatever the sample's index:
   // at θi = 70° its F(θi) = 0.175 is 1.4-4× its F(ωi·h) away from the specular direction (a
@@ -259,10 +260,14 @@ void vcavity_checks(const tracer::TracedSample& sample, const optics::Microfacet
     c.signed_theta_r_deg = -r.position.theta_deg;
     c.simulated = r.single_bounce_brdf;
     c.multiple = r.multiple_bounce_brdf;
-    c.analytic = scale * detector_average([&](const glm::dvec3& wo) { return vcavity_single_bounce_brdf(distribution, fv.eta, wi, wo); },
-                                          r.position, v.aperture_half_angle_deg);
+    c.analytic =
+        scale *
+        detector_average([&](const glm::dvec3& wo) { return vcavity_single_bounce_brdf(distribution, fv.eta, wi, wo); },
+                         r.position, v.aperture_half_angle_deg);
     c.alternative = detector_average(
-        [&](const glm::dvec3& wo) { return vcavity_single_bounce_brdf_fresnel_at_theta_i(distribution, fv.eta, wi, wo); },
+        [&](const glm::dvec3& wo) {
+          return vcavity_single_bounce_brdf_fresnel_at_theta_i(distribution, fv.eta, wi, wo);
+        },
         r.position, v.aperture_half_angle_deg);
     c.scored = r.hits >= kMinimumHits;
     c.z = z_of(c.simulated, c.analytic);
@@ -377,7 +382,8 @@ ValidationReport run_validation(const std::string& sample_spec, const Validation
   using Kind = geometry::Microsurface::Kind;
   if (surface.kind == Kind::VCavity) {
     report.sample_kind = "vcavity";
-    report.distribution_label = fmt::format("{}, α = {}", surface.distribution->name(), surface.distribution->alpha_x());
+    report.distribution_label =
+        fmt::format("{}, α = {}", surface.distribution->name(), surface.distribution->alpha_x());
     vcavity_checks(sample, *surface.distribution, report.settings, report);
   } else if (sample_spec.rfind("gaussian:", 0) == 0) {
     report.sample_kind = "gaussian";
@@ -386,7 +392,8 @@ ValidationReport run_validation(const std::string& sample_spec, const Validation
     report.sample_kind = "flat";
     flat_checks(sample, report.settings, report);
   } else {
-    throw std::invalid_argument("validation applies to vcavity:, gaussian: and flat samples, not '" + sample_spec + "'");
+    throw std::invalid_argument("validation applies to vcavity:, gaussian: and flat samples, not '" + sample_spec +
+                                "'");
   }
   report.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   return report;
@@ -417,7 +424,8 @@ nlohmann::json validation_json(const ValidationReport& report) {
   };
   nlohmann::json energy = nlohmann::json::array();
   for (const auto& e : report.energy)
-    energy.push_back({{"theta_i", e.theta_i_deg}, {"single_bounce", e.single_bounce}, {"multiple_bounce", e.multiple_bounce}});
+    energy.push_back(
+        {{"theta_i", e.theta_i_deg}, {"single_bounce", e.single_bounce}, {"multiple_bounce", e.multiple_bounce}});
   return {{"sample", report.sample_spec},
           {"kind", report.sample_kind},
           {"distribution", report.distribution_label},
@@ -451,12 +459,12 @@ std::string table_of(const std::vector<Comparison>& points, bool with_G, const s
                    std::string(with_G ? fmt::format(" G extracted | ± σ | {} | G_vcavity |", model_G_name) : "") + "\n";
   md += "|---:|---:|---:|---:|---:|---:|---:|---:|" + std::string(with_G ? "---:|---:|---:|---:|" : "") + "\n";
   for (const auto& p : points) {
-    md += fmt::format("| {} | {} | {} | {:.5g} | {:.2g} | {:.5g} | {} | {:.3g} |", p.theta_i_deg, p.theta_r_deg, p.phi_r_deg,
-                      p.simulated.value, p.simulated.standard_error, p.analytic,
+    md += fmt::format("| {} | {} | {} | {:.5g} | {:.2g} | {:.5g} | {} | {:.3g} |", p.theta_i_deg, p.theta_r_deg,
+                      p.phi_r_deg, p.simulated.value, p.simulated.standard_error, p.analytic,
                       p.scored ? fmt::format("{:+.2f}", p.z) : std::string("–"), p.multiple.value);
     if (with_G)
-      md += fmt::format(" {:.4f} | {:.2g} | {:.4f} | {:.4f} |", p.extracted_G.value, p.extracted_G.standard_error, p.model_G,
-                        p.vcavity_G);
+      md += fmt::format(" {:.4f} | {:.2g} | {:.4f} | {:.4f} |", p.extracted_G.value, p.extracted_G.standard_error,
+                        p.model_G, p.vcavity_G);
     md += "\n";
   }
   return md;
@@ -480,36 +488,44 @@ WrittenFiles write_validation_report(const ValidationReport& report, const std::
       std::string rows;
       for (const auto& p : report.brdf)
         if (p.in_plane && p.theta_i_deg == theta_i)
-          rows += fmt::format("{} {} {} {} {} {} {} {}\n", p.signed_theta_r_deg, p.simulated.value, p.simulated.standard_error,
-                              p.analytic, p.scored ? fmt::format("{}", p.extracted_G.value) : "NaN",
-                              p.extracted_G.standard_error, p.model_G, p.vcavity_G);
+          rows += fmt::format("{} {} {} {} {} {} {} {}\n", p.signed_theta_r_deg, p.simulated.value,
+                              p.simulated.standard_error, p.analytic,
+                              p.scored ? fmt::format("{}", p.extracted_G.value) : "NaN", p.extracted_G.standard_error,
+                              p.model_G, p.vcavity_G);
       if (rows.empty()) continue;
       block_thetas.push_back(theta_i);
       data += fmt::format("# theta_i {}\n{}\n\n", theta_i, rows);
-      clauses += fmt::format("{}\"brdf.dat\" index {} using 1:2:3 with yerrorbars pt 7 ps 0.6 lc {} title \"simulated, θi = {}°\", "
-                             "\"brdf.dat\" index {} using 1:4 with lines lc {} title \"analytic\"",
-                             block == 0 ? "plot " : ", \\\n     ", block, block + 1, theta_i, block, block + 1);
+      clauses += fmt::format(
+          "{}\"brdf.dat\" index {} using 1:2:3 with yerrorbars pt 7 ps 0.6 lc {} title \"simulated, θi = {}°\", "
+          "\"brdf.dat\" index {} using 1:4 with lines lc {} title \"analytic\"",
+          block == 0 ? "plot " : ", \\\n     ", block, block + 1, theta_i, block, block + 1);
       ++block;
     }
     add_plot(directory, "brdf", data,
-         fmt::format("set title {}\n", io::gnuplot_quote("Single-bounce BRDF in the plane of incidence — " + report.sample_spec)) +
-             "set xlabel \"signed θ_r (deg)   (< 0: specular side)\"\nset ylabel \"BRDF (1/sr)\"\n"
-             "set logscale y\nset format y \"10^{%L}\"\nset grid\nset key top left box opaque\n" + clauses + "\n",
-         written);
+             fmt::format("set title {}\n",
+                         io::gnuplot_quote("Single-bounce BRDF in the plane of incidence — " + report.sample_spec)) +
+                 "set xlabel \"signed θ_r (deg)   (< 0: specular side)\"\nset ylabel \"BRDF (1/sr)\"\n"
+                 "set logscale y\nset format y \"10^{%L}\"\nset grid\nset key top left box opaque\n" +
+                 clauses + "\n",
+             written);
     std::string G_clauses;
     for (int b = 0; b < block; ++b)
-      G_clauses += fmt::format("{}\"brdf.dat\" index {} using 1:5:6 with yerrorbars pt 7 ps 0.6 lc {} title \"extracted G, θi = {}°\", "
-                               "\"brdf.dat\" index {} using 1:7 with lines lc {} title {}{}",
-                               b == 0 ? "plot " : ", \\\n     ", b, b + 1, block_thetas[b], b, b + 1,
-                               io::gnuplot_quote(report.sample_kind == "gaussian" ? "Smith G" : "V-cavity G"),
-                               report.sample_kind == "gaussian"
-                                   ? fmt::format(", \"brdf.dat\" index {} using 1:8 with lines dt 2 lc {} title \"V-cavity G\"", b, b + 1)
-                                   : std::string());
-    add_plot(directory, "geometry_term", data,
-         fmt::format("set title {}\n", io::gnuplot_quote("Extracted G = f_1 / (F D / (4 cos θi cos θo)) — " + report.sample_spec)) +
-             "set xlabel \"signed θ_r (deg)   (< 0: specular side)\"\nset ylabel \"G\"\nset yrange [0:1.2]\nset grid\n"
-             "set key bottom center box opaque\n" + G_clauses + "\n",
-         written);
+      G_clauses += fmt::format(
+          "{}\"brdf.dat\" index {} using 1:5:6 with yerrorbars pt 7 ps 0.6 lc {} title \"extracted G, θi = {}°\", "
+          "\"brdf.dat\" index {} using 1:7 with lines lc {} title {}{}",
+          b == 0 ? "plot " : ", \\\n     ", b, b + 1, block_thetas[b], b, b + 1,
+          io::gnuplot_quote(report.sample_kind == "gaussian" ? "Smith G" : "V-cavity G"),
+          report.sample_kind == "gaussian"
+              ? fmt::format(", \"brdf.dat\" index {} using 1:8 with lines dt 2 lc {} title \"V-cavity G\"", b, b + 1)
+              : std::string());
+    add_plot(
+        directory, "geometry_term", data,
+        fmt::format("set title {}\n",
+                    io::gnuplot_quote("Extracted G = f_1 / (F D / (4 cos θi cos θo)) — " + report.sample_spec)) +
+            "set xlabel \"signed θ_r (deg)   (< 0: specular side)\"\nset ylabel \"G\"\nset yrange [0:1.2]\nset grid\n"
+            "set key bottom center box opaque\n" +
+            G_clauses + "\n",
+        written);
     // z-score histogram against the unit normal.
     std::vector<int> counts(20, 0);
     int scored = 0;
@@ -517,77 +533,89 @@ WrittenFiles write_validation_report(const ValidationReport& report, const std::
       if (p.scored) ++scored, ++counts[std::clamp(static_cast<int>(std::floor((p.z + 5.0) / 0.5)), 0, 19)];
     std::string histogram;
     for (int k = 0; k < 20; ++k) histogram += fmt::format("{} {}\n", -5.0 + 0.5 * k + 0.25, counts[k]);
-    add_plot(directory, "zscores", histogram,
-         fmt::format("set title {}\n", io::gnuplot_quote(fmt::format("z-scores of {} readings", scored))) +
-             "set xlabel \"z = (simulated − analytic) / σ\"\nset ylabel \"readings per 0.5\"\nset grid\nset style fill solid 0.5\n"
-             "set xrange [-5:5]\n" +
-             fmt::format("plot \"zscores.dat\" using 1:2 with boxes title \"readings\", {} * 0.5 * exp(-x*x/2) / sqrt(2*pi) "
-                         "with lines lw 2 title \"unit normal\"\n",
-                         scored),
-         written);
+    add_plot(
+        directory, "zscores", histogram,
+        fmt::format("set title {}\n", io::gnuplot_quote(fmt::format("z-scores of {} readings", scored))) +
+            "set xlabel \"z = (simulated − analytic) / σ\"\nset ylabel \"readings per 0.5\"\nset grid\nset style fill "
+            "solid 0.5\n"
+            "set xrange [-5:5]\n" +
+            fmt::format(
+                "plot \"zscores.dat\" using 1:2 with boxes title \"readings\", {} * 0.5 * exp(-x*x/2) / sqrt(2*pi) "
+                "with lines lw 2 title \"unit normal\"\n",
+                scored),
+        written);
   } else {
     std::string data;
     for (const auto& p : report.brdf) data += fmt::format("{} {} {}\n", p.theta_i_deg, p.simulated.value, p.analytic);
     add_plot(directory, "fresnel", data,
-         fmt::format("set title {}\n", io::gnuplot_quote("Flat sample: specular reflectance, " + report.settings.index_label)) +
-             "set xlabel \"θ_i (deg)\"\nset ylabel \"R\"\nset grid\nset key top left box opaque\n"
-             "plot \"fresnel.dat\" using 1:3 with lines lw 2 title \"exact Fresnel\", \"fresnel.dat\" using 1:2 with points "
-             "pt 7 title \"simulated f Ω cos θ_r\"\n",
-         written);
+             fmt::format("set title {}\n",
+                         io::gnuplot_quote("Flat sample: specular reflectance, " + report.settings.index_label)) +
+                 "set xlabel \"θ_i (deg)\"\nset ylabel \"R\"\nset grid\nset key top left box opaque\n"
+                 "plot \"fresnel.dat\" using 1:3 with lines lw 2 title \"exact Fresnel\", \"fresnel.dat\" using 1:2 "
+                 "with points "
+                 "pt 7 title \"simulated f Ω cos θ_r\"\n",
+             written);
   }
   if (!report.fresnel_angle.empty()) {
     std::string data;
     for (const auto& p : report.fresnel_angle)
       if (p.in_plane)
-        data += fmt::format("{} {} {} {} {}\n", p.signed_theta_r_deg, p.simulated.value, p.simulated.standard_error, p.analytic,
-                            p.alternative);
+        data += fmt::format("{} {} {} {} {}\n", p.signed_theta_r_deg, p.simulated.value, p.simulated.standard_error,
+                            p.analytic, p.alternative);
     add_plot(directory, "fresnel_angle", data,
-         fmt::format("set title {}\n", io::gnuplot_quote("V-cavity highlight at θi = 70°: F(ωi·h) vs F(θi), " +
-                                                         report.fresnel_angle_index_label)) +
-             "set xlabel \"signed θ_r (deg)\"\nset ylabel \"single-bounce BRDF (1/sr)\"\nset logscale y\nset grid\n"
-             "set key top left box opaque\n"
-             "plot \"fresnel_angle.dat\" using 1:2:3 with yerrorbars pt 7 title \"simulated\", \"fresnel_angle.dat\" using 1:4 "
-             "with linespoints title \"F(ωi·h) D G / (4 cos cos)\", \"fresnel_angle.dat\" using 1:5 with linespoints dt 2 "
-             "title \"F(θi) D G / (4 cos cos)\"\n",
-         written);
+             fmt::format("set title {}\n", io::gnuplot_quote("V-cavity highlight at θi = 70°: F(ωi·h) vs F(θi), " +
+                                                             report.fresnel_angle_index_label)) +
+                 "set xlabel \"signed θ_r (deg)\"\nset ylabel \"single-bounce BRDF (1/sr)\"\nset logscale y\nset grid\n"
+                 "set key top left box opaque\n"
+                 "plot \"fresnel_angle.dat\" using 1:2:3 with yerrorbars pt 7 title \"simulated\", "
+                 "\"fresnel_angle.dat\" using 1:4 "
+                 "with linespoints title \"F(ωi·h) D G / (4 cos cos)\", \"fresnel_angle.dat\" using 1:5 with "
+                 "linespoints dt 2 "
+                 "title \"F(θi) D G / (4 cos cos)\"\n",
+             written);
   }
 
   // The Markdown report.
-  std::string md = fmt::format("# Validation: {}\n\n**{}** — {} of {} checks passed.\n\n", report.sample_spec,
-                               report.passed() ? "PASSED" : "FAILED",
-                               std::count_if(report.checks.begin(), report.checks.end(), [](const Check& c) { return c.passed; }),
-                               report.checks.size());
+  std::string md =
+      fmt::format("# Validation: {}\n\n**{}** — {} of {} checks passed.\n\n", report.sample_spec,
+                  report.passed() ? "PASSED" : "FAILED",
+                  std::count_if(report.checks.begin(), report.checks.end(), [](const Check& c) { return c.passed; }),
+                  report.checks.size());
   md += "## Settings\n\n";
   md += fmt::format("- sample: `{}` ({}{})\n", report.sample_spec, report.sample_kind,
                     report.distribution_label.empty() ? "" : ", " + report.distribution_label);
   md += fmt::format("- facet index: {}\n", report.settings.index_label);
-  md += fmt::format("- rays per light position: {}, seed {}, Owen-scrambled Sobol sampling, {} replicates\n", report.settings.rays,
-                    report.settings.seed, measurement::kDefaultReplicates);
+  md += fmt::format("- rays per light position: {}, seed {}, Owen-scrambled Sobol sampling, {} replicates\n",
+                    report.settings.rays, report.settings.seed, measurement::kDefaultReplicates);
   md += fmt::format("- detector aperture half-angle β = {}° (the analytic side is averaged over the same cone)\n",
                     report.settings.aperture_half_angle_deg);
   md += fmt::format("- rays traced in all: {}, wall time {:.2f} s\n", report.rays, report.seconds);
   if (report.settings.inject_error != 0.0)
-    md += fmt::format("- **analytic side deliberately scaled by {:+g} % (--inject-error)**\n", 100.0 * report.settings.inject_error);
+    md += fmt::format("- **analytic side deliberately scaled by {:+g} % (--inject-error)**\n",
+                      100.0 * report.settings.inject_error);
   if (report.sample_kind == "vcavity")
-    md += fmt::format("- Cook & Torrance 1981 wrote F D G / (π cos θi cos θo) with a D lacking the 1/π: the π-form is {:.6g} × "
-                      "the modern F D G / (4 cos θi cos θo)\n",
-                      report.cook_torrance_1981_factor);
+    md += fmt::format(
+        "- Cook & Torrance 1981 wrote F D G / (π cos θi cos θo) with a D lacking the 1/π: the π-form is {:.6g} × "
+        "the modern F D G / (4 cos θi cos θo)\n",
+        report.cook_torrance_1981_factor);
   md += "\n## Checks\n\n| check | criterion | result | verdict |\n|---|---|---|---|\n";
   for (const auto& c : report.checks)
     md += fmt::format("| {} | {} | {} | {} |\n", c.name, c.criterion, c.result, c.passed ? "pass" : "**FAIL**");
   md += "\n## Readings\n\n";
-  md += report.sample_kind == "flat"
-            ? "Simulated = Φ_det/Φ_inc at the specular detector (= f Ω cos θr), analytic = exact Fresnel R(θi).\n\n"
-            : "Single-bounce BRDF (1/sr) per detector; z = (simulated − analytic)/σ (– : fewer than 200 detector hits, "
-              "not scored). G extracted = simulated / (F D/(4 cos θi cos θo)), both averaged over the detector cone.\n\n";
+  md +=
+      report.sample_kind == "flat"
+          ? "Simulated = Φ_det/Φ_inc at the specular detector (= f Ω cos θr), analytic = exact Fresnel R(θi).\n\n"
+          : "Single-bounce BRDF (1/sr) per detector; z = (simulated − analytic)/σ (– : fewer than 200 detector hits, "
+            "not scored). G extracted = simulated / (F D/(4 cos θi cos θo)), both averaged over the detector cone.\n\n";
   md += table_of(report.brdf, microfacet, model_G_name);
   if (!report.fresnel_angle.empty()) {
-    md += fmt::format("\n## Fresnel at the microfacet angle ({})\n\n`analytic` uses F(ωi·h); the F(θi) model gives:\n\n",
-                      report.fresnel_angle_index_label);
+    md +=
+        fmt::format("\n## Fresnel at the microfacet angle ({})\n\n`analytic` uses F(ωi·h); the F(θi) model gives:\n\n",
+                    report.fresnel_angle_index_label);
     md += "| θr | φr | simulated | ± σ | F(ωi·h) model | F(θi) model |\n|---:|---:|---:|---:|---:|---:|\n";
     for (const auto& p : report.fresnel_angle)
-      md += fmt::format("| {} | {} | {:.5g} | {:.2g} | {:.5g} | {:.5g} |\n", p.theta_r_deg, p.phi_r_deg, p.simulated.value,
-                        p.simulated.standard_error, p.analytic, p.alternative);
+      md += fmt::format("| {} | {} | {:.5g} | {:.2g} | {:.5g} | {:.5g} |\n", p.theta_r_deg, p.phi_r_deg,
+                        p.simulated.value, p.simulated.standard_error, p.analytic, p.alternative);
   }
   if (!report.energy.empty()) {
     md += "\n## Escaped energy by bounce count\n\n| θi | single bounce | multiple bounces |\n|---:|---:|---:|\n";
@@ -595,7 +623,8 @@ WrittenFiles write_validation_report(const ValidationReport& report, const std::
       md += fmt::format("| {} | {:.4f} | {:.4f} |\n", e.theta_i_deg, e.single_bounce, e.multiple_bounce);
   }
   md += "\n## Plots\n\n";
-  for (const auto& file : written.files) md += fmt::format("![{}]({})\n", file.stem().string(), file.filename().string());
+  for (const auto& file : written.files)
+    md += fmt::format("![{}]({})\n", file.stem().string(), file.filename().string());
   for (const auto& warning : written.warnings) md += fmt::format("- (plot not made: {})\n", warning);
   io::write_file_atomically(directory / "validation.md", md);
   written.files.insert(written.files.begin(), directory / "validation.md");

@@ -51,8 +51,8 @@ class BareScene {
     RTCGeometry geometry = rtcNewGeometry(device.get(), RTC_GEOMETRY_TYPE_TRIANGLE);
     auto* vertices = static_cast<float*>(rtcSetNewGeometryBuffer(geometry, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT3,
                                                                  3 * sizeof(float), mesh.n_vertices()));
-    auto* indices = static_cast<unsigned*>(rtcSetNewGeometryBuffer(geometry, RTC_BUFFER_TYPE_INDEX, 0,
-                                                                   RTC_FORMAT_UINT3, 3 * sizeof(unsigned), mesh.n_faces()));
+    auto* indices = static_cast<unsigned*>(rtcSetNewGeometryBuffer(geometry, RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT3,
+                                                                   3 * sizeof(unsigned), mesh.n_faces()));
     for (const auto v : mesh.vertices()) {
       for (int axis = 0; axis < 3; ++axis)
         vertices[3 * v.idx() + axis] = static_cast<float>(mesh.point(v)[axis] - reference.offset()[axis]);
@@ -418,17 +418,20 @@ int main(int argc, char** argv) {
       {"gaussian: heightfield 256x256 (131k triangles)", "gaussian:slope=0.5,size=256"},
   };
   EmbreeDevice device(device_config);
-  std::printf("bench_tracer: theta_i = %.0f deg, %llu paths per run, best of %d rounds (the variants take turns in each)\n",
-              theta_i_deg, (unsigned long long)paths, repeats);
+  std::printf(
+      "bench_tracer: theta_i = %.0f deg, %llu paths per run, best of %d rounds (the variants take turns in each)\n",
+      theta_i_deg, (unsigned long long)paths, repeats);
   std::printf("  Embree %s, device config '%s', CPU %s, %u hardware threads\n", embree_version().c_str(),
               device_config.c_str(), cpu_model().c_str(), std::thread::hardware_concurrency());
   std::printf("  load average at start: %s\n", load_average().c_str());
   std::printf("  full  = the tracer: Fresnel (Au 550 nm) per bounce, energy + bounce tallies, leak checks\n");
   std::printf("  F=1   = the tracer with perfect mirrors (no Fresnel)\n");
   std::printf("  bare  = the best of three bare Embree loops (intersect + reflect + wrap only, Embree's Ng):\n");
-  std::printf("          bare-1 depth-first rtcIntersect1; bare-M a wavefront of %zu paths per batch, every bounce one\n",
-              stream_batch);
-  std::printf("          rtcIntersect1M stream (primaries coherent); bare-C the same wavefront, coherent primary stream,\n");
+  std::printf(
+      "          bare-1 depth-first rtcIntersect1; bare-M a wavefront of %zu paths per batch, every bounce one\n",
+      stream_batch);
+  std::printf(
+      "          rtcIntersect1M stream (primaries coherent); bare-C the same wavefront, coherent primary stream,\n");
   std::printf("          bounce rays one rtcIntersect1 each\n\n");
   std::printf("%-52s %3s %8s %8s %8s %8s %8s | %6s %6s | %8s %8s %6s | %6s %5s\n", "scene", "thr", "full", "F=1",
               "bare-1", "bare-M", "bare-C", "full/", "F=1/", "full", "bare", "full/", "rays/", "leaks");

@@ -57,7 +57,9 @@ struct Latencies {
     if (ms.empty()) return "no requests";
     std::vector<double> sorted = ms;
     std::sort(sorted.begin(), sorted.end());
-    const auto at = [&](double q) { return sorted[std::min(sorted.size() - 1, std::size_t(q * double(sorted.size())))]; };
+    const auto at = [&](double q) {
+      return sorted[std::min(sorted.size() - 1, std::size_t(q * double(sorted.size())))];
+    };
     char text[160];
     std::snprintf(text, sizeof text, "%zu requests, p50 %.3f ms, p99 %.3f ms, max %.3f ms", sorted.size(), at(0.5),
                   at(0.99), sorted.back());
@@ -376,8 +378,9 @@ int main(int argc, char** argv) {
       check(samples.back().first <= warm_rss + std::max(warm_rss / 10, 4096L),
             "RSS flat: " + std::to_string(warm_rss) + " KiB after warm-up, " + std::to_string(samples.back().first) +
                 " KiB at the end");
-      check(samples.back().second <= warm_fds + 4, "descriptors flat: " + std::to_string(warm_fds) + " after warm-up, " +
-                                                       std::to_string(samples.back().second) + " at the end");
+      check(samples.back().second <= warm_fds + 4, "descriptors flat: " + std::to_string(warm_fds) +
+                                                       " after warm-up, " + std::to_string(samples.back().second) +
+                                                       " at the end");
     }
   }
   fs::remove_all(work);

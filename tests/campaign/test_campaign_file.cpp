@@ -145,13 +145,15 @@ TEST(CampaignFile, WrongTypesAreErrorsWithTheirLine) {
                "'theta_i' must be a number, got string");
   expect_error(kHeader + "[[scan]]\ntype = \"grid\"\ntheta_i = [10, \"x\"]\ntheta_r = 0\n", 7, "must be a number");
   expect_error(kHeader + "[[scan]]\ntype = 3\n", 6, "'type' must be a string, got integer");
-  expect_error("rays_per_point = 1\nscan = \"grid\"\n[sample]\nspec = \"flat\"\n", 2, "'scan' must be an array of tables");
+  expect_error("rays_per_point = 1\nscan = \"grid\"\n[sample]\nspec = \"flat\"\n", 2,
+               "'scan' must be an array of tables");
   expect_error("rays_per_point = 1\nsample = 5\n", 2, "'sample' must be a table, got integer");
 }
 
 TEST(CampaignFile, OutOfRangeValuesAreErrorsWithTheirLine) {
   const std::string scan = "[[scan]]\ntype = \"merl\"\ntheta_i = 0\n";
-  expect_error(kHeader + "[[scan]]\ntype = \"grid\"\ntheta_i = 90\ntheta_r = 0\n", 7, "'theta_i' = 90 is out of range [0, 90)");
+  expect_error(kHeader + "[[scan]]\ntype = \"grid\"\ntheta_i = 90\ntheta_r = 0\n", 7,
+               "'theta_i' = 90 is out of range [0, 90)");
   expect_error(kHeader + "[[scan]]\ntype = \"grid\"\ntheta_i = -1\ntheta_r = 0\n", 7, "out of range");
   expect_error(kHeader + "[[scan]]\ntype = \"grid\"\ntheta_i = 0\ntheta_r = [10, 95]\n", 8, "'theta_r' = 95");
   expect_error(kHeader + "[instrument]\ndetector_aperture_deg = 0\n" + scan, 6,
@@ -183,7 +185,8 @@ TEST(CampaignFile, MeshPathIsRelativeToTheCampaignFile) {
   std::filesystem::create_directories(directory / "meshes");
   std::ofstream(directory / "meshes" / "tile.obj") << "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n";
   const Campaign c = parse_campaign(
-      "rays_per_point = 1\n[sample]\nspec = \"mesh:meshes/tile.obj,periodic=1\"\n[[scan]]\ntype = \"merl\"\ntheta_i = 0\n",
+      "rays_per_point = 1\n[sample]\nspec = \"mesh:meshes/tile.obj,periodic=1\"\n[[scan]]\ntype = \"merl\"\ntheta_i = "
+      "0\n",
       directory / "c.toml");
   EXPECT_EQ(c.sample.spec, "mesh:" + (directory / "meshes" / "tile.obj").string() + ",periodic=1");
   std::filesystem::remove_all(directory);
@@ -259,7 +262,8 @@ TEST(CampaignFile, MissingFileIsAnError) {
 // Every shipped campaign loads (they are documentation, so they must stay valid).
 TEST(CampaignFile, ShippedCampaignsLoad) {
   const std::filesystem::path root = GONIO_SOURCE_DIR;
-  std::vector<std::filesystem::path> files{root / "configs" / "quickstart.toml", root / "tests" / "campaign" / "small.toml"};
+  std::vector<std::filesystem::path> files{root / "configs" / "quickstart.toml",
+                                           root / "tests" / "campaign" / "small.toml"};
   for (const auto& entry : std::filesystem::directory_iterator(root / "configs" / "campaigns"))
     if (entry.path().extension() == ".toml") files.push_back(entry.path());
   EXPECT_GE(files.size(), 5u);

@@ -23,8 +23,9 @@ TEST(CampaignInputs, AzimuthsBeyondATurnEitherSideAreErrorsWithTheirLine) {
               StartsWith("inputs.toml:7: 'phi_i' = 1e+308 is out of range [-360, 720]"));
   EXPECT_THAT(error_of(kSample + "[[scan]]\ntype = \"grid\"\ntheta_i = 30\ntheta_r = 10\nphi_r = [0, -400]\n"),
               StartsWith("inputs.toml:8: 'phi_r' = -400 is out of range [-360, 720]"));
-  EXPECT_THAT(error_of(kSample + "[[scan]]\ntype = \"list\"\npoints = [{theta_i = 1, theta_r = 2, sample_rotation = 1e9}]\n"),
-              StartsWith("inputs.toml:6: 'sample_rotation' = 1000000000 is out of range [-360, 720]"));
+  EXPECT_THAT(
+      error_of(kSample + "[[scan]]\ntype = \"list\"\npoints = [{theta_i = 1, theta_r = 2, sample_rotation = 1e9}]\n"),
+      StartsWith("inputs.toml:6: 'sample_rotation' = 1000000000 is out of range [-360, 720]"));
   EXPECT_THAT(error_of(kSample + "[[scan]]\ntype = \"in-plane\"\ntheta_i = nan\n"),
               StartsWith("inputs.toml:6: 'theta_i' = nan is out of range [0, 90)"));
   EXPECT_THAT(error_of(kSample + "[[scan]]\ntype = \"in-plane\"\ntheta_i = 30\nphi_i = inf\n"),
@@ -36,12 +37,14 @@ TEST(CampaignInputs, AzimuthsBeyondATurnEitherSideAreErrorsWithTheirLine) {
 
 TEST(CampaignInputs, NamesThatCannotBeADirectoryAreErrorsWithTheirLine) {
   for (const char* name : {"../../x", "a/b", "..", ".hidden", "x..y", "", "tab\there", "name with spaces"}) {
-    const std::string error = error_of("rays_per_point = 10\nname = \"" + std::string(name) + "\"\n[sample]\nspec = \"flat\"\n"
+    const std::string error = error_of("rays_per_point = 10\nname = \"" + std::string(name) +
+                                       "\"\n[sample]\nspec = \"flat\"\n"
                                        "[[scan]]\ntype = \"in-plane\"\ntheta_i = 30\n");
     EXPECT_THAT(error, StartsWith("inputs.toml:2: name '")) << name;
     EXPECT_THAT(error, HasSubstr("cannot be a directory name")) << name;
   }
-  EXPECT_THAT(error_of("rays_per_point = 10\nname = \"" + std::string(101, 'a') + "\"\n"), HasSubstr("longer than 100"));
+  EXPECT_THAT(error_of("rays_per_point = 10\nname = \"" + std::string(101, 'a') + "\"\n"),
+              HasSubstr("longer than 100"));
   EXPECT_EQ(error_of("name = \"Gold_v2.1-final\"\n" + kSample + "[[scan]]\ntype = \"in-plane\"\ntheta_i = 30\n"),
             "(no error)");
   // The default name, the file's stem, is checked the same way.

@@ -93,10 +93,11 @@ class MerlFile : public ::testing::Test {
  protected:
   void SetUp() override {
     // tmpfs where there is one: the 35 MB fsync of the atomic write is then free.
-    const std::filesystem::path directory =
-        std::filesystem::is_directory("/dev/shm") ? std::filesystem::path("/dev/shm") : std::filesystem::temp_directory_path();
-    file_ = directory /
-            ("gonio_test_merl_" + std::string(::testing::UnitTest::GetInstance()->current_test_info()->name()) + ".binary");
+    const std::filesystem::path directory = std::filesystem::is_directory("/dev/shm")
+                                                ? std::filesystem::path("/dev/shm")
+                                                : std::filesystem::temp_directory_path();
+    file_ = directory / ("gonio_test_merl_" +
+                         std::string(::testing::UnitTest::GetInstance()->current_test_info()->name()) + ".binary");
   }
   void TearDown() override { std::filesystem::remove(file_); }
   MerlTable round_trip(const MerlTable& table) const {
@@ -109,8 +110,9 @@ class MerlFile : public ::testing::Test {
 
 TEST_F(MerlFile, LambertianRoundTrip) {
   const double albedo_over_pi = 0.3 / kPi;
-  const MerlTable read = round_trip(
-      MerlTable::from_function([&](const glm::dvec3&, const glm::dvec3&) { return Rgb{albedo_over_pi, albedo_over_pi, albedo_over_pi}; }));
+  const MerlTable read = round_trip(MerlTable::from_function([&](const glm::dvec3&, const glm::dvec3&) {
+    return Rgb{albedo_over_pi, albedo_over_pi, albedo_over_pi};
+  }));
   EXPECT_EQ(read.measured_count(), kCellCount);
   // Header as the reference reader expects it.
   std::ifstream in(file_, std::ios::binary);

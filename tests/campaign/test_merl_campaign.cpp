@@ -38,7 +38,8 @@ fs::path write_merl_campaign(const fs::path& dir, double time_scale, const std::
                              const std::string& wavelengths = "[450, 650, 550]") {
   const fs::path file = dir / "merl.toml";
   std::ofstream(file) << "name = \"merl-test\"\nrays_per_point = " << rays << "\nseed = 11\n"
-                      << "[sample]\nspec = \"" << sample << "\"\nmaterial = \"Au\"\nwavelengths_nm = " << wavelengths << "\n"
+                      << "[sample]\nspec = \"" << sample << "\"\nmaterial = \"Au\"\nwavelengths_nm = " << wavelengths
+                      << "\n"
                       << "[instrument]\ntime_scale = " << time_scale << "\nbeam_divergence_deg = 0.25\n"
                       << "beam_spot_diameter_mm = 2.0\n"
                       << "[[scan]]\ntype = \"merl\"\ntheta_i = { start = 0, stop = 80, step = 20 }\n"
@@ -189,7 +190,8 @@ TEST(MerlCampaign, DenseTableAgreesWithDirectReadings) {
 // an uninterrupted run with the same seed.
 TEST(MerlCampaign, KilledMerlScanResumesToTheSameTable) {
   const fs::path dir = fresh_directory("resume");
-  const fs::path file = write_merl_campaign(dir, 40, "vcavity:distribution=beckmann,alpha=0.3", 5000, "[550]");  // grey, 5 points; motors at 40×
+  const fs::path file = write_merl_campaign(dir, 40, "vcavity:distribution=beckmann,alpha=0.3", 5000,
+                                            "[550]");  // grey, 5 points; motors at 40×
   const Campaign campaign = load_campaign(file);
   RunOptions whole = gonio::testing::tracer_run_options();
   whole.output_directory = dir / "whole";
@@ -203,7 +205,8 @@ TEST(MerlCampaign, KilledMerlScanResumesToTheSameTable) {
   }
   const auto deadline = std::chrono::steady_clock::now() + 60s;
   while (std::chrono::steady_clock::now() < deadline &&
-         (!fs::exists(killed / "journal.jsonl") || count_lines(killed / "journal.jsonl") < 4))  // header, reference, 2 points
+         (!fs::exists(killed / "journal.jsonl") ||
+          count_lines(killed / "journal.jsonl") < 4))  // header, reference, 2 points
     std::this_thread::sleep_for(2ms);
   kill(child, SIGKILL);
   int status = 0;

@@ -30,7 +30,8 @@ PointResult simulated_measurement(const PlannedPoint& point) {
   const double off_specular_deg = degrees_from_radians(std::acos(std::clamp(glm::dot(specular, detector), -1.0, 1.0)));
   PointResult r;
   r.index = point.index;
-  r.measured.brdf = 0.3 / kPi + 2.0 * std::exp(-off_specular_deg * off_specular_deg / 200.0) + 1e-6 * (point.seed % 1000);
+  r.measured.brdf =
+      0.3 / kPi + 2.0 * std::exp(-off_specular_deg * off_specular_deg / 200.0) + 1e-6 * (point.seed % 1000);
   r.measured.brdf_stderr = 0.03 * r.measured.brdf;
   r.measured.cosine_corrected_brdf = r.measured.brdf * std::cos(radians_from_degrees(g.theta_r_deg));
   r.measured.single_bounce_brdf = 0.8 * r.measured.brdf;

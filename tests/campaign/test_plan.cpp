@@ -53,9 +53,10 @@ TEST(Plan, GridDefaultWavelengthsAreTheSlowestAxis) {
 }
 
 TEST(Plan, ListKeepsItsOrderAndWrapsAngles) {
-  const Plan plan = plan_campaign(campaign_with(
-      "[[scan]]\ntype = \"list\"\npoints = [{theta_i = 20, phi_i = -90, theta_r = 40, phi_r = 450, sample_rotation = 370},"
-      " {theta_i = 10, theta_r = 0, wavelength_nm = 633}]\n"));
+  const Plan plan =
+      plan_campaign(campaign_with("[[scan]]\ntype = \"list\"\npoints = [{theta_i = 20, phi_i = -90, theta_r = 40, "
+                                  "phi_r = 450, sample_rotation = 370},"
+                                  " {theta_i = 10, theta_r = 0, wavelength_nm = 633}]\n"));
   const std::vector<std::array<double, 6>> expected{{20, 270, 40, 90, 10, 550}, {10, 0, 0, 180, 0, 633}};
   EXPECT_EQ(geometries(plan), expected);
 }
@@ -110,8 +111,8 @@ TEST(Plan, HemisphereCoversTheGridOnceAtTheNormal) {
 }
 
 TEST(Plan, RetroIsAsCloseAsTheGuardAllowsPlusTheMargin) {
-  const Plan plan = plan_campaign(
-      campaign_with("[[scan]]\ntype = \"retro\"\ntheta_i = [2, 30]\nmargin = 1\n", "[instrument]\nguard_angle_deg = 4\n"));
+  const Plan plan = plan_campaign(campaign_with("[[scan]]\ntype = \"retro\"\ntheta_i = [2, 30]\nmargin = 1\n",
+                                                "[instrument]\nguard_angle_deg = 4\n"));
   ASSERT_EQ(plan.points.size(), 2u);
   for (const PlannedPoint& p : plan.points) {
     EXPECT_FALSE(p.skip_reason);
@@ -157,9 +158,10 @@ TEST(Plan, GuardPredicate) {
 }
 
 TEST(Plan, SkippedPointsCarryTheirReasons) {
-  const Plan plan = plan_campaign(campaign_with(
-      "[[scan]]\ntype = \"list\"\npoints = [{theta_i = 40, theta_r = 40, phi_r = 0}, {theta_i = 40, theta_r = 38, phi_r = 0},"
-      " {theta_i = 40, theta_r = 40}]\n"));
+  const Plan plan =
+      plan_campaign(campaign_with("[[scan]]\ntype = \"list\"\npoints = [{theta_i = 40, theta_r = 40, phi_r = 0}, "
+                                  "{theta_i = 40, theta_r = 38, phi_r = 0},"
+                                  " {theta_i = 40, theta_r = 40}]\n"));
   EXPECT_EQ(plan.skipped_count(), 2u);
   EXPECT_EQ(plan.measured_count(), 1u);
   const auto reasons = plan.skip_reasons();

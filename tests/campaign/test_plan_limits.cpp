@@ -77,7 +77,8 @@ TEST(PlanLimits, CountsAgreeWithThePlan) {
       "[[scan]]\ntype = \"grid\"\ntheta_i = [10, 20]\ntheta_r = [30, 40, 50]\n");
   const Plan plan = plan_campaign(campaign);
   for (std::size_t s = 0; s < campaign.scans.size(); ++s) {
-    const auto planned = std::count_if(plan.points.begin(), plan.points.end(), [&](const PlannedPoint& p) { return p.scan == s; });
+    const auto planned =
+        std::count_if(plan.points.begin(), plan.points.end(), [&](const PlannedPoint& p) { return p.scan == s; });
     EXPECT_EQ(count_scan_points(campaign.scans[s]).points, double(planned)) << campaign.scans[s].name;
   }
 }

@@ -31,7 +31,8 @@ TEST(RunnerWriteFailure, AFailedJournalWriteIsReportedAsTheJournal) {
   const int status = std::system(("sh -c \"" + command + "\"").c_str());
   const std::string output = gonio::testing::read_file(log);
   EXPECT_EQ(WEXITSTATUS(status), 1) << output;  // a failed run, not a usage error
-  EXPECT_THAT(output, HasSubstr("reason: " + (out / "journal.jsonl").string() + ": journal write failed: File too large"));
+  EXPECT_THAT(output,
+              HasSubstr("reason: " + (out / "journal.jsonl").string() + ": journal write failed: File too large"));
   EXPECT_THAT(output, HasSubstr("then the outputs could not be written either: " + (out / "run.jsonl.tmp").string()));
   EXPECT_FALSE(std::filesystem::exists(out / "run.jsonl.tmp")) << "a failed atomic write leaves no temporary";
   EXPECT_THAT(output, Not(HasSubstr("error: " + (out / "run.jsonl.tmp").string())));

@@ -13,8 +13,9 @@
 
 TEST(CampaignProgress, ALogGetsPeriodicLinesNotOnePerPoint) {
   const auto out = std::filesystem::temp_directory_path() / ("gonio_progress_" + std::to_string(getpid()));
-  const auto run = gonio::testing::run_gonio(
-      "campaign " GONIO_SOURCE_DIR "/tests/campaign/small.toml --out " + out.string(), gonio::testing::Captured::Stderr);
+  const auto run =
+      gonio::testing::run_gonio("campaign " GONIO_SOURCE_DIR "/tests/campaign/small.toml --out " + out.string(),
+                                gonio::testing::Captured::Stderr);
   std::filesystem::remove_all(out);
   ASSERT_EQ(run.exit_code, 0) << run.output;
   std::vector<std::string> progress;

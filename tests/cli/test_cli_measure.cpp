@@ -19,8 +19,8 @@ TEST(CliMeasure, FlatConductorReadsFresnelAtTheSpecularDetector) {
   const GonioRun fresnel = run_gonio("fresnel --material Au --wavelength 550 --theta 45 --json");
   ASSERT_EQ(fresnel.exit_code, 0) << fresnel.output;
   const double R = nlohmann::json::parse(fresnel.output)["R"];
-  const GonioRun measured =
-      run_gonio("measure --sample flat --theta-i 45 --theta-r 45 --phi-r 180 --rays 2000 --material Au --wavelength 550 --json");
+  const GonioRun measured = run_gonio(
+      "measure --sample flat --theta-i 45 --theta-r 45 --phi-r 180 --rays 2000 --material Au --wavelength 550 --json");
   ASSERT_EQ(measured.exit_code, 0) << measured.output;
   const auto json = nlohmann::json::parse(measured.output);
   for (const char* key : {"brdf", "brdf_stderr", "cosine_corrected_brdf", "single_bounce_brdf", "multiple_bounce_brdf",
@@ -33,7 +33,8 @@ TEST(CliMeasure, FlatConductorReadsFresnelAtTheSpecularDetector) {
 }
 
 TEST(CliMeasure, SeveralDetectorsComeFromOneTraceAsAnArray) {
-  const GonioRun measured = run_gonio("measure --sample vgroove:angle=20 --theta-i 30 --in-plane 10 --rays 20000 --json");
+  const GonioRun measured =
+      run_gonio("measure --sample vgroove:angle=20 --theta-i 30 --in-plane 10 --rays 20000 --json");
   ASSERT_EQ(measured.exit_code, 0) << measured.output;
   const auto json = nlohmann::json::parse(measured.output);
   ASSERT_TRUE(json.is_array());

@@ -78,7 +78,8 @@ TEST(CliOptionRanges, NaNAndAbsurdNumbersAreUsageErrors) {
 }
 
 TEST(CliOptionRanges, ValuesAtTheLimitsAreAccepted) {
-  const GonioRun run = run_gonio(kTrace + " --threads 2 --seed 9223372036854775807 --phi-i -360 --json", Captured::Stdout);
+  const GonioRun run =
+      run_gonio(kTrace + " --threads 2 --seed 9223372036854775807 --phi-i -360 --json", Captured::Stdout);
   EXPECT_EQ(run.exit_code, 0) << run.output;
   EXPECT_THAT(run.output, HasSubstr("\"rays\": 100"));
 }

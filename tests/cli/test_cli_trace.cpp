@@ -20,7 +20,8 @@ TEST(CliTrace, JsonHasTheKeysAndTheEnergyAddsUp) {
   const GonioRun r = run_trace("--sample vgroove:angle=60 --theta-i 0 --rays 5000 --threads 2 --json");
   ASSERT_EQ(r.exit_code, 0) << r.output;
   const auto j = nlohmann::json::parse(r.output);
-  for (const char* key : {"rays", "seconds", "rays_per_second", "escaped", "absorbed", "truncated", "bounce_energy", "used"})
+  for (const char* key :
+       {"rays", "seconds", "rays_per_second", "escaped", "absorbed", "truncated", "bounce_energy", "used"})
     EXPECT_TRUE(j.contains(key)) << key;
   EXPECT_EQ(j["rays"], 5000);
   EXPECT_EQ(j["escaped"].get<double>(), 1.0);
@@ -35,8 +36,9 @@ TEST(CliTrace, JsonHasTheKeysAndTheEnergyAddsUp) {
 }
 
 TEST(CliTrace, MaterialWithSeveralWavelengthsGivesArraysAndTheIdentityHolds) {
-  const GonioRun r = run_trace("--sample vgroove:angle=80 --theta-i 30 --phi-i 10 --rays 4000 --material Au --wavelength 450 "
-                    "--wavelength 650 --max-bounces 3 --json");
+  const GonioRun r = run_trace(
+      "--sample vgroove:angle=80 --theta-i 30 --phi-i 10 --rays 4000 --material Au --wavelength 450 "
+      "--wavelength 650 --max-bounces 3 --json");
   ASSERT_EQ(r.exit_code, 0) << r.output;
   const auto j = nlohmann::json::parse(r.output);
   ASSERT_EQ(j["escaped"].size(), 2u);

@@ -121,8 +121,9 @@ TEST(ChiSquareDirections, RejectsAPdfThatIsNotNormalized) {
   DirectionChiSquareOptions options;
   options.test_count = kTestsInFile;
   options.theta_max_rad = 1.0;
-  const auto result = chi_square_direction_test([](const glm::dvec2& u) { return sample_cosine_power(u, 1); },
-                                                [](const glm::dvec3& w) { return 1.02 * cosine_power_pdf(w, 1); }, options);
+  const auto result =
+      chi_square_direction_test([](const glm::dvec2& u) { return sample_cosine_power(u, 1); },
+                                [](const glm::dvec3& w) { return 1.02 * cosine_power_pdf(w, 1); }, options);
   EXPECT_FALSE(result.passed) << result.message;
 }
 

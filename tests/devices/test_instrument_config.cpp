@@ -56,7 +56,8 @@ TEST(InstrumentConfig, DefaultProfileLoads) {
 
 TEST(InstrumentConfig, BeamKeysAreReadAndChecked) {
   const std::string text = default_text();
-  const auto path = std::filesystem::temp_directory_path() / ("gonio_instrument_beam_" + std::to_string(::getpid()) + ".toml");
+  const auto path =
+      std::filesystem::temp_directory_path() / ("gonio_instrument_beam_" + std::to_string(::getpid()) + ".toml");
   std::ofstream(path) << replaced(replaced(text, "divergence_half_angle_deg = 0.0", "divergence_half_angle_deg = 0.5"),
                                   "spot_diameter_mm = 0.0", "spot_diameter_mm = 3");
   const InstrumentConfig c = load_instrument_config(path);
@@ -83,7 +84,8 @@ TEST(InstrumentConfig, ErrorsNameFileLineAndKey) {
   EXPECT_NE(e.find(":7: instrument.guard_min_separation_deg: -1 is outside [0, 90]"), std::string::npos) << e;
   e = load_error(text + "\n[axes.sample_tilt]\nmax_velocity_deg_s = 1.0\n");
   EXPECT_NE(e.find("axes.sample_tilt: unknown key"), std::string::npos) << e;
-  e = load_error(replaced(text, "home_deg = 30.0\nstart_deg = 0.0\n\n[axes.light_phi]", "home_deg = 86.0\nstart_deg = 0.0\n\n[axes.light_phi]"));
+  e = load_error(replaced(text, "home_deg = 30.0\nstart_deg = 0.0\n\n[axes.light_phi]",
+                          "home_deg = 86.0\nstart_deg = 0.0\n\n[axes.light_phi]"));
   EXPECT_NE(e.find("axes.light_theta.home_deg: 86 is outside the axis limits [0, 85]"), std::string::npos) << e;
   e = load_error(replaced(text, "acceleration_deg_s2 = 90.0", ""));
   EXPECT_NE(e.find("axes.sample_rotation.acceleration_deg_s2: missing"), std::string::npos) << e;
@@ -94,5 +96,6 @@ TEST(InstrumentConfig, ErrorsNameFileLineAndKey) {
 TEST(InstrumentConfig, PowerOnRaysMustNotExceedTheExposureLimit) {
   const std::string text = default_text();
   const std::string e = load_error(replaced(text, "rays_per_exposure = 100000", "rays_per_exposure = 20000000"));
-  EXPECT_NE(e.find("detector.rays_per_exposure: 20000000 exceeds max_rays_per_exposure 10000000"), std::string::npos) << e;
+  EXPECT_NE(e.find("detector.rays_per_exposure: 20000000 exceeds max_rays_per_exposure 10000000"), std::string::npos)
+      << e;
 }

@@ -226,7 +226,8 @@ TEST(ModbusServer, GuardMoveBeforeHomeBusyAndStop) {
     FAIL();
   } catch (const ModbusError& e) {
     EXPECT_EQ(e.exception_code(), kIllegalValue);
-    EXPECT_NE(std::string(e.what()).find("holding register 4-5 (detector_theta_target)"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("holding register 4-5 (detector_theta_target)"), std::string::npos)
+        << e.what();
   }
   EXPECT_EQ(client.read_status().alarm, AlarmCode::blocked_geometry);
   client.reset_alarm();
@@ -338,7 +339,9 @@ TEST(ModbusServer, FaultInjection) {
     FAIL();
   } catch (const ConnectionError& e) {
     EXPECT_NE(std::string(e.what()).find("no answer within 200 ms"), std::string::npos) << e.what();
-    EXPECT_NE(std::string(e.what()).find("input registers 0-" + std::to_string(input::table_size - 1)), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("input registers 0-" + std::to_string(input::table_size - 1)),
+              std::string::npos)
+        << e.what();
   }
   EXPECT_TRUE(client.read_status().homed());
   // A delayed reply (within the timeout) arrives late but intact.
@@ -356,8 +359,10 @@ TEST(ModbusServer, FaultInjection) {
     FAIL();
   } catch (const ModbusError& e) {
     EXPECT_EQ(e.exception_code(), kBusy);
-    EXPECT_NE(std::string(e.what()).find("holding register 10-11 (wavelength_nm): Modbus exception 06 (server device busy) after 3 retries"),
-              std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find(
+                  "holding register 10-11 (wavelength_nm): Modbus exception 06 (server device busy) after 3 retries"),
+              std::string::npos)
+        << e.what();
   }
   client.write_registers(holding::fault_exception_code.address, {4, 1});
   EXPECT_THROW(client.write_u16(holding::fault_exception_code, 99), ModbusError);  // not an exception code
@@ -434,9 +439,12 @@ TEST(ModbusServer, HemisphericalExposureReadInChunks) {
   std::uint16_t r[125];
   EXPECT_EQ(modbus_read_input_registers(c.ctx, tally::brdf_base + 2 * 4049, 2, r), 2);
   EXPECT_EQ(modbus_read_input_registers(c.ctx, tally::brdf_stderr_base + 2 * 4049 - 122, 124, r), 124);
-  EXPECT_EQ(RawClient::exception_of(modbus_read_input_registers(c.ctx, tally::brdf_base + 2 * 4050, 2, r)), kIllegalAddress);
-  EXPECT_EQ(RawClient::exception_of(modbus_read_input_registers(c.ctx, tally::brdf_base + 2 * 4049, 4, r)), kIllegalAddress);
-  EXPECT_EQ(RawClient::exception_of(modbus_read_input_registers(c.ctx, tally::brdf_base + 1, 2, r)), kIllegalAddress);  // splits
+  EXPECT_EQ(RawClient::exception_of(modbus_read_input_registers(c.ctx, tally::brdf_base + 2 * 4050, 2, r)),
+            kIllegalAddress);
+  EXPECT_EQ(RawClient::exception_of(modbus_read_input_registers(c.ctx, tally::brdf_base + 2 * 4049, 4, r)),
+            kIllegalAddress);
+  EXPECT_EQ(RawClient::exception_of(modbus_read_input_registers(c.ctx, tally::brdf_base + 1, 2, r)),
+            kIllegalAddress);  // splits
   client.measure(2s);
   EXPECT_EQ(client.read_status().result_kind, ResultKind::detector);
   EXPECT_EQ(RawClient::exception_of(modbus_read_input_registers(c.ctx, tally::brdf_base, 2, r)), kIllegalAddress);
@@ -452,11 +460,13 @@ TEST(ModbusServer, HemisphericalExposureErrorsNameTheRegister) {
     FAIL();
   } catch (const ModbusError& e) {
     EXPECT_EQ(e.exception_code(), kIllegalAddress);
-    EXPECT_NE(std::string(e.what()).find("input registers 1000-1123 (tally brdf cells 0-61)"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("input registers 1000-1123 (tally brdf cells 0-61)"), std::string::npos)
+        << e.what();
   }
   // Bad bin counts: 0, past the θ/φ limits, or a grid larger than the block.
-  for (auto [reg, value] : {std::pair{holding::hemisphere_theta_bins, 0}, std::pair{holding::hemisphere_theta_bins, 181},
-                            std::pair{holding::hemisphere_phi_bins, 361}}) {
+  for (auto [reg, value] :
+       {std::pair{holding::hemisphere_theta_bins, 0}, std::pair{holding::hemisphere_theta_bins, 181},
+        std::pair{holding::hemisphere_phi_bins, 361}}) {
     try {
       client.write_u16(reg, static_cast<std::uint16_t>(value));
       FAIL() << reg.name << " = " << value;
@@ -471,7 +481,8 @@ TEST(ModbusServer, HemisphericalExposureErrorsNameTheRegister) {
     FAIL();
   } catch (const ModbusError& e) {
     EXPECT_EQ(e.exception_code(), kIllegalValue);
-    EXPECT_NE(std::string(e.what()).find("holding registers 21-22 (from hemisphere_theta_bins)"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("holding registers 21-22 (from hemisphere_theta_bins)"), std::string::npos)
+        << e.what();
   }
   EXPECT_EQ(client.read_u16(holding::hemisphere_theta_bins), tally::default_theta_bins);  // the block was refused whole
   // MEASURE_HEMISPHERE before HOME: exception 03, alarm 3 (like MEASURE).

@@ -64,7 +64,8 @@ struct PtyPair {
 class RawRtuLine : public ::testing::Test {
  protected:
   void SetUp() override {
-    if (!std::filesystem::exists("/usr/bin/socat")) GTEST_SKIP() << "socat is not installed (it is in .ci/debian-packages.txt)";
+    if (!std::filesystem::exists("/usr/bin/socat"))
+      GTEST_SKIP() << "socat is not installed (it is in .ci/debian-packages.txt)";
     ASSERT_EQ(pty_.ends.size(), 2u) << "socat did not report two PTYs";
     ServerOptions options;
     options.rtu_device = pty_.ends[0];
@@ -90,7 +91,8 @@ class RawRtuLine : public ::testing::Test {
 }  // namespace
 
 TEST(ModbusRtu, CycleOverAPseudoTerminalPair) {
-  if (!std::filesystem::exists("/usr/bin/socat")) GTEST_SKIP() << "socat is not installed (it is in .ci/debian-packages.txt)";
+  if (!std::filesystem::exists("/usr/bin/socat"))
+    GTEST_SKIP() << "socat is not installed (it is in .ci/debian-packages.txt)";
   PtyPair pty;
   ASSERT_EQ(pty.ends.size(), 2u) << "socat did not report two PTYs";
   ServerOptions options;

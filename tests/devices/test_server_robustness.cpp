@@ -154,7 +154,8 @@ void send_and_close(int port, const std::vector<std::uint8_t>& frame) {
 }
 
 // One Modbus TCP request on `fd`; returns the answer's bytes (empty on timeout or close).
-std::vector<std::uint8_t> request_reply(int fd, const std::vector<std::uint8_t>& frame, std::chrono::milliseconds wait = 1s) {
+std::vector<std::uint8_t> request_reply(int fd, const std::vector<std::uint8_t>& frame,
+                                        std::chrono::milliseconds wait = 1s) {
   send(fd, frame.data(), frame.size(), MSG_NOSIGNAL);
   timeval tv{0, static_cast<suseconds_t>(std::chrono::microseconds(wait).count())};
   setsockopt(fd, SOL_SOCKET, SO_RCVTIMEO, &tv, sizeof tv);

@@ -110,7 +110,8 @@ TEST(TracerBackend, HemisphereTallyIsInTheInstrumentFrame) {
   const HemisphereTally rotated = backend.measure_hemisphere(request_at(30, 90, 0, 0, 90), 6, 12);  // 3 φ bins
   for (int t = 0; t < 6; ++t)
     for (int p = 0; p < 12; ++p)
-      EXPECT_NEAR(rotated.brdf[std::size_t(t) * 12 + std::size_t((p + 3) % 12)], unrotated.brdf[std::size_t(t) * 12 + std::size_t(p)],
+      EXPECT_NEAR(rotated.brdf[std::size_t(t) * 12 + std::size_t((p + 3) % 12)],
+                  unrotated.brdf[std::size_t(t) * 12 + std::size_t(p)],
                   1e-9 + 1e-6 * unrotated.brdf[std::size_t(t) * 12 + std::size_t(p)]);
 }
 
@@ -162,7 +163,8 @@ TEST(TracerBackend, StopCancelsARunningMeasurementWithinMilliseconds) {
 TEST(TracerBackend, RaysPerExposureAboveTheProfilesLimitAreRefused) {
   InstrumentConfig config = devices::testing::test_config(0.0);
   config.max_rays_per_exposure = 1'000'000;
-  devices::testing::RunningServer s(config, devices::testing::loopback_options(), devices::testing::lambertian_factory());
+  devices::testing::RunningServer s(config, devices::testing::loopback_options(),
+                                    devices::testing::lambertian_factory());
   InstrumentClient client(s.endpoint());
   client.write_u32(holding::rays_per_exposure, 1'000'000);
   try {

@@ -54,8 +54,9 @@ TEST(CampaignKnownAnswer, CookTorranceRecoversAlphaFromTheVCavityValidationCampa
   EXPECT_GT(std::abs(biased.value("alpha") - 0.3), 3 * biased.standard_error("alpha"));
 
   // gonio report states the same known answer.
-  const auto report = gonio::testing::run_gonio("report " + dir.string() +
-                                                " --no-validation --no-convergence --models 'cook-torrance(distribution=beckmann, fresnel=exact)'");
+  const auto report = gonio::testing::run_gonio(
+      "report " + dir.string() +
+      " --no-validation --no-convergence --models 'cook-torrance(distribution=beckmann, fresnel=exact)'");
   ASSERT_EQ(report.exit_code, 0) << report.output;
   const std::string markdown = gonio::testing::read_file(dir / "report" / "report.md");
   EXPECT_NE(markdown.find("### Known answer: α from the single-bounce data"), std::string::npos);

@@ -82,7 +82,8 @@ TEST(CliFit, WritesTablesAndPlots) {
 
 TEST(CliFit, BadInputIsAUsageErrorNamingTheProblem) {
   const fs::path bad = fs::temp_directory_path() / ("gonio-test-fit-bad-" + std::to_string(::getpid()) + ".csv");
-  std::ofstream(bad) << read(run_directory() / "results.csv") << "30,0,20,180,0,550,nan,0.1,1,1,0,0.1,0,0.001,1000,ok\n";
+  std::ofstream(bad) << read(run_directory() / "results.csv")
+                     << "30,0,20,180,0,550,nan,0.1,1,1,0,0.1,0,0.001,1000,ok\n";
   auto run = run_gonio("fit " + bad.string());
   EXPECT_EQ(run.exit_code, 2);
   EXPECT_THAT(run.output, HasSubstr("column brdf: nan is not finite"));

@@ -61,7 +61,8 @@ TEST(FitSynthetic, NoiseFreeDataRecoversTheParametersOfEveryFamily) {
   for (const Case& c : cases()) {
     const fit::ModelFit result = fit_case(c, 0.0);
     std::cout << label(c) << ": " << result.seconds << " s, " << result.function_evaluations << " evaluations, "
-              << result.starts_at_best << "/" << result.starts << " starts at the best, rms " << result.rms_error << "\n";
+              << result.starts_at_best << "/" << result.starts << " starts at the best, rms " << result.rms_error
+              << "\n";
     EXPECT_LT(result.rms_error, 1e-6) << label(c);
     for (const auto& [name, truth] : c.truth)
       EXPECT_NEAR(result.value(name), truth, 1e-4 * std::max(1.0, truth)) << label(c) << " " << name;

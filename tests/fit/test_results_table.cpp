@@ -60,7 +60,8 @@ TEST(ResultsTable, ReadsOkRowsAndCountsTheOthers) {
 }
 
 TEST(ResultsTable, MissingColumnsAreNamed) {
-  const auto file = write_csv("missing.csv", "theta_i,phi_i,theta_r,phi_r,wavelength_nm,brdf,status\n30,0,20,180,550,2,ok\n");
+  const auto file =
+      write_csv("missing.csv", "theta_i,phi_i,theta_r,phi_r,wavelength_nm,brdf,status\n30,0,20,180,550,2,ok\n");
   const std::string error = error_of(file);
   EXPECT_THAT(error, HasSubstr("missing.csv:1"));
   EXPECT_THAT(error, HasSubstr("sample_rotation"));
@@ -78,22 +79,26 @@ TEST(ResultsTable, EmptyFilesAndFilesWithoutOkRowsAreErrors) {
 
 TEST(ResultsTable, NanAndNonNumericValuesNameLineAndColumn) {
   const std::string good = "30,0,20,180,0,550,2,0.1,1.9,1.5,0.5,0.001,1000,ok\n";
-  EXPECT_THAT(error_of(write_csv("nan.csv", std::string(kHeader) + good + "30,0,30,180,0,550,nan,0.1,1,1,0,0.001,1000,ok\n")),
-              HasSubstr("nan.csv:3: column brdf: nan is not finite"));
+  EXPECT_THAT(
+      error_of(write_csv("nan.csv", std::string(kHeader) + good + "30,0,30,180,0,550,nan,0.1,1,1,0,0.001,1000,ok\n")),
+      HasSubstr("nan.csv:3: column brdf: nan is not finite"));
   EXPECT_THAT(error_of(write_csv("text.csv", std::string(kHeader) + "30,0,abc,180,0,550,2,0.1,1,1,0,0.001,1000,ok\n")),
               HasSubstr("text.csv:2: column theta_r: 'abc' is not a number"));
   EXPECT_THAT(error_of(write_csv("blank.csv", std::string(kHeader) + "30,0,20,180,0,550,,0.1,1,1,0,0.001,1000,ok\n")),
               HasSubstr("blank.csv:2: column brdf: '' is not a number"));
   EXPECT_THAT(error_of(write_csv("short.csv", std::string(kHeader) + "30,0,20\n")), HasSubstr("short.csv:2: 3 fields"));
-  EXPECT_THAT(error_of(write_csv("negative.csv", std::string(kHeader) + "30,0,20,180,0,550,-1,0.1,1,1,0,0.001,1000,ok\n")),
-              HasSubstr("negative.csv:2: column brdf: negative value -1"));
+  EXPECT_THAT(
+      error_of(write_csv("negative.csv", std::string(kHeader) + "30,0,20,180,0,550,-1,0.1,1,1,0,0.001,1000,ok\n")),
+      HasSubstr("negative.csv:2: column brdf: negative value -1"));
 }
 
 TEST(ResultsTable, AnglesOutOfRangeAreErrors) {
-  EXPECT_THAT(error_of(write_csv("theta_i.csv", std::string(kHeader) + "90,0,20,180,0,550,2,0.1,1,1,0,0.001,1000,ok\n")),
-              HasSubstr("theta_i.csv:2: column theta_i: 90 deg is outside [0, 90)"));
-  EXPECT_THAT(error_of(write_csv("theta_r.csv", std::string(kHeader) + "30,0,95,180,0,550,2,0.1,1,1,0,0.001,1000,ok\n")),
-              HasSubstr("column theta_r: 95 deg is outside [0, 90]"));
+  EXPECT_THAT(
+      error_of(write_csv("theta_i.csv", std::string(kHeader) + "90,0,20,180,0,550,2,0.1,1,1,0,0.001,1000,ok\n")),
+      HasSubstr("theta_i.csv:2: column theta_i: 90 deg is outside [0, 90)"));
+  EXPECT_THAT(
+      error_of(write_csv("theta_r.csv", std::string(kHeader) + "30,0,95,180,0,550,2,0.1,1,1,0,0.001,1000,ok\n")),
+      HasSubstr("column theta_r: 95 deg is outside [0, 90]"));
   EXPECT_THAT(error_of(write_csv("phi.csv", std::string(kHeader) + "30,-5,20,180,0,550,2,0.1,1,1,0,0.001,1000,ok\n")),
               HasSubstr("column phi_i: -5 deg is outside [0, 360]"));
 }

@@ -65,9 +65,13 @@ endfunction()
 gonio_fuzz_target(campaign DICT toml.dict DEPS gonio_campaign gonio_devices)
 gonio_fuzz_target(instrument_config DICT toml.dict DEPS gonio_devices)
 gonio_fuzz_target(results_csv DICT csv.dict DEPS gonio_fit)
-gonio_fuzz_target(mesh_obj SOURCE fuzz_mesh.cpp DICT mesh.dict DEFINITIONS GONIO_FUZZ_MESH_EXTENSION=".obj" DEPS gonio_geometry)
-gonio_fuzz_target(mesh_ply SOURCE fuzz_mesh.cpp DICT mesh.dict DEFINITIONS GONIO_FUZZ_MESH_EXTENSION=".ply" DEPS gonio_geometry)
-gonio_fuzz_target(mesh_stl SOURCE fuzz_mesh.cpp DICT mesh.dict DEFINITIONS GONIO_FUZZ_MESH_EXTENSION=".stl" DEPS gonio_geometry)
-gonio_fuzz_target(mesh_off SOURCE fuzz_mesh.cpp DICT mesh.dict DEFINITIONS GONIO_FUZZ_MESH_EXTENSION=".off" DEPS gonio_geometry)
+gonio_fuzz_target(mesh_obj SOURCE fuzz_mesh.cpp DICT mesh.dict DEFINITIONS GONIO_FUZZ_MESH_EXTENSION=".obj"
+                  DEPS gonio_geometry)
+gonio_fuzz_target(mesh_ply SOURCE fuzz_mesh.cpp DICT mesh.dict DEFINITIONS GONIO_FUZZ_MESH_EXTENSION=".ply"
+                  DEPS gonio_geometry)
+gonio_fuzz_target(mesh_stl SOURCE fuzz_mesh.cpp DICT mesh.dict DEFINITIONS GONIO_FUZZ_MESH_EXTENSION=".stl"
+                  DEPS gonio_geometry)
+gonio_fuzz_target(mesh_off SOURCE fuzz_mesh.cpp DICT mesh.dict DEFINITIONS GONIO_FUZZ_MESH_EXTENSION=".off"
+                  DEPS gonio_geometry)
 gonio_fuzz_target(modbus_tcp DEPS gonio_devices)
 gonio_fuzz_target(modbus_rtu DEPS gonio_devices)

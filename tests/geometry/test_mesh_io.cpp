@@ -59,7 +59,8 @@ double max_vertex_distance(const TriMesh& a, const TriMesh& b) {
 }
 
 TEST_F(MeshFiles, RoundTripThroughEveryFormat) {
-  const TriMesh original = make_gaussian_heightfield({.rms_slope = 0.5, .cells = 16, .correlation_length = 3, .seed = 9});
+  const TriMesh original =
+      make_gaussian_heightfield({.rms_slope = 0.5, .cells = 16, .correlation_length = 3, .seed = 9});
   for (const char* extension : {".obj", ".ply", ".off", ".stl", ".OBJ"}) {
     const std::string file = path(std::string("tile") + extension);
     write_mesh_file(original, file);
@@ -77,13 +78,14 @@ TEST_F(MeshFiles, RoundTripThroughEveryFormat) {
 }
 
 TEST_F(MeshFiles, AsciiStlIsReadAndItsCornersMerged) {
-  const std::string file = write_text("square.stl",
-                                      "solid square\n"
-                                      " facet normal 0 0 1\n  outer loop\n   vertex 0 0 0\n   vertex 1 0 0\n   vertex 1 1 0\n"
-                                      "  endloop\n endfacet\n"
-                                      " facet normal 0 0 1\n  outer loop\n   vertex 0 0 0\n   vertex 1 1 0\n   vertex 0 1 0\n"
-                                      "  endloop\n endfacet\n"
-                                      "endsolid square\n");
+  const std::string file =
+      write_text("square.stl",
+                 "solid square\n"
+                 " facet normal 0 0 1\n  outer loop\n   vertex 0 0 0\n   vertex 1 0 0\n   vertex 1 1 0\n"
+                 "  endloop\n endfacet\n"
+                 " facet normal 0 0 1\n  outer loop\n   vertex 0 0 0\n   vertex 1 1 0\n   vertex 0 1 0\n"
+                 "  endloop\n endfacet\n"
+                 "endsolid square\n");
   const Microsurface surface = make_microsurface("mesh:" + file + ",periodic=1");
   EXPECT_EQ(surface.mesh.n_faces(), 2u);
   EXPECT_EQ(surface.mesh.n_vertices(), 4u);  // the soup's 6 corners, merged

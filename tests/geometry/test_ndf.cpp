@@ -18,7 +18,8 @@ TEST(MeasuredNdf, PyramidsFillOneThetaRingAndAreNormalized) {
   const auto histogram = measure_ndf(make_pyramid_tile(radians_from_degrees(35), false), binning);
   double normalization = 0.0;
   for (int bin = 0; bin < histogram.bin_count(); ++bin) {
-    const bool ring = histogram.theta_lo(bin) < radians_from_degrees(35) && radians_from_degrees(35) < histogram.theta_hi(bin);
+    const bool ring =
+        histogram.theta_lo(bin) < radians_from_degrees(35) && radians_from_degrees(35) < histogram.theta_hi(bin);
     if (!ring) {
       EXPECT_EQ(histogram.ndf_estimate(bin), 0.0) << bin;
     }

@@ -61,7 +61,8 @@ TEST(CrossedVGrooves, QuartersHaveDiagonalNormalsAtTheCombinedSlope) {
 
 TEST(GaussianHeightfield, MeasuredRmsSlopeIsTheRequestedSlope) {
   for (double slope : {0.05, 0.3, 1.0}) {
-    const TriMesh mesh = make_gaussian_heightfield({.rms_slope = slope, .cells = 64, .correlation_length = 6, .seed = 3});
+    const TriMesh mesh =
+        make_gaussian_heightfield({.rms_slope = slope, .cells = 64, .correlation_length = 6, .seed = 3});
     EXPECT_NEAR(measure_rms_slope(mesh), slope, 1e-12 * slope);
     // Recomputed independently from the grid heights (forward differences of the two triangles
     // of each cell), without the face normals.

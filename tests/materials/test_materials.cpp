@@ -36,7 +36,9 @@ class ScratchDirectory {
 
 // Sets GONIO_MATERIALS_DIR for the lifetime of the object.
 struct MaterialsDirectoryOverride {
-  explicit MaterialsDirectoryOverride(const std::string& directory) { ::setenv("GONIO_MATERIALS_DIR", directory.c_str(), 1); }
+  explicit MaterialsDirectoryOverride(const std::string& directory) {
+    ::setenv("GONIO_MATERIALS_DIR", directory.c_str(), 1);
+  }
   ~MaterialsDirectoryOverride() { ::unsetenv("GONIO_MATERIALS_DIR"); }
 };
 
@@ -86,7 +88,8 @@ TEST(Materials, InterpolationIsExactAtTheSamplesAndLinearBetween) {
     const MaterialTable& table = find_material(metal);
     const auto& samples = table.samples();
     for (std::size_t i = 0; i < samples.size(); ++i) {
-      EXPECT_EQ(table.index_at(samples[i].wavelength_nm), std::complex<double>(samples[i].n, samples[i].k)) << metal << " row " << i;
+      EXPECT_EQ(table.index_at(samples[i].wavelength_nm), std::complex<double>(samples[i].n, samples[i].k))
+          << metal << " row " << i;
       if (i + 1 < samples.size()) {
         const double middle = 0.5 * (samples[i].wavelength_nm + samples[i + 1].wavelength_nm);
         const auto eta = table.index_at(middle);
@@ -160,7 +163,8 @@ TEST(Materials, BadFilesAreErrorsNamingFileAndLine) {
   const std::string header = "# source: test\nwavelength_nm,n,k\n";
   EXPECT_NE(load_error(header + "400,1,2\n500,1,x\n").find("Bad.csv:4: 'x' is not a number"), std::string::npos);
   EXPECT_NE(load_error(header + "400,1,2\n500,1\n").find("Bad.csv:4: expected 3"), std::string::npos);
-  EXPECT_NE(load_error(header + "400,1,2\n400,1,2\n").find("Bad.csv:4: wavelength 400 nm does not increase"), std::string::npos);
+  EXPECT_NE(load_error(header + "400,1,2\n400,1,2\n").find("Bad.csv:4: wavelength 400 nm does not increase"),
+            std::string::npos);
   EXPECT_NE(load_error(header + "400,1,2\n500,-1,2\n").find("Bad.csv:4: n = -1"), std::string::npos);
   EXPECT_NE(load_error(header + "400,1,2\n500,1,-2\n").find("Bad.csv:4: k = -2"), std::string::npos);
   EXPECT_NE(load_error("# source: test\nlambda,n,k\n").find("Bad.csv:2: expected the header line"), std::string::npos);

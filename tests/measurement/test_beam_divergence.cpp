@@ -59,7 +59,8 @@ TEST(BeamDivergence, ApertureWiderThanTheConeCollectsTheWholeBeam) {
 TEST(BeamDivergence, ApertureNarrowerThanTheConeCollectsTheSolidAngleRatio) {
   Fixture fixture("flat");
   const double divergence = 5.0, aperture = 3.0;
-  const double expected = (1 - std::cos(radians_from_degrees(aperture))) / (1 - std::cos(radians_from_degrees(divergence)));
+  const double expected =
+      (1 - std::cos(radians_from_degrees(aperture))) / (1 - std::cos(radians_from_degrees(divergence)));
   for (Sampling sampling : {Sampling::Sobol, Sampling::Random}) {
     const auto result = measure(fixture.sample, mirror_settings(30.0, divergence, aperture, sampling));
     const auto& signal = result.readings.front().signal;

@@ -15,7 +15,8 @@ using namespace gonio::measurement;
 namespace {
 // A flat 2 × 2 square mirror as a finite (non-periodic) mesh file.
 std::string write_flat_square() {
-  const auto file = std::filesystem::temp_directory_path() / ("gonio-flat-square-" + std::to_string(::getpid()) + ".obj");
+  const auto file =
+      std::filesystem::temp_directory_path() / ("gonio-flat-square-" + std::to_string(::getpid()) + ".obj");
   std::ofstream(file) << "v -1 -1 0\nv 1 -1 0\nv 1 1 0\nv -1 1 0\nf 1 2 3\nf 1 3 4\n";
   return file.string();
 }

@@ -42,7 +42,8 @@ TEST(InstrumentEquation, LambertianReferenceGivesAlbedoOverPi) {
       EXPECT_LT(std::abs(z), 4.5) << sampling_name(sampling) << " theta_r " << reading.position.theta_deg;
       EXPECT_EQ(reading.multiple_bounce_brdf.value, 0.0);
       EXPECT_EQ(reading.single_bounce_brdf.value, reading.brdf.value);
-      EXPECT_NEAR(reading.cosine_corrected_brdf.value, reading.brdf.value * std::cos(radians_from_degrees(reading.position.theta_deg)), 1e-15);
+      EXPECT_NEAR(reading.cosine_corrected_brdf.value,
+                  reading.brdf.value * std::cos(radians_from_degrees(reading.position.theta_deg)), 1e-15);
       const double weight = 1.0 / (reading.brdf.standard_error * reading.brdf.standard_error);
       weighted_sum += weight * reading.brdf.value;
       weight_total += weight;

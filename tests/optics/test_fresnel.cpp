@@ -256,7 +256,8 @@ TEST(FresnelStability, ConductorAgreesWithQuadOnTheExtremeGrid) {
           ASSERT_GE(value, 0.0);
           ASSERT_LE(value, 1.0);
         }
-        const double error = std::max({relative_error(d.R, q.R), relative_error(d.Rs, q.Rs), relative_error(d.Rp, q.Rp)});
+        const double error =
+            std::max({relative_error(d.R, q.R), relative_error(d.Rs, q.Rs), relative_error(d.Rp, q.Rp)});
         EXPECT_LT(error, 4e-15) << "theta " << theta_deg << " n " << n << " k " << k;
         worst = std::max(worst, error);
       }
@@ -272,7 +273,8 @@ TEST(FresnelStability, DielectricAgreesWithQuadNearCriticalAndBrewsterAngles) {
       for (double theta_deg : {0.0, 1e-6, 30.0, 45.0, 60.0, 89.0, 89.9999, 90.0}) cosines.push_back(cos_deg(theta_deg));
       if (seen < 1.0) {  // approach the critical angle, cos²θc = 1 − η², from both sides
         const double cos_critical = std::sqrt((1.0 - seen) * (1.0 + seen));
-        for (double f : {1.0 - 1e-3, 1.0 - 1e-9, 1.0 - 1e-15, 1.0, 1.0 + 1e-15, 1.0 + 1e-9}) cosines.push_back(cos_critical * f);
+        for (double f : {1.0 - 1e-3, 1.0 - 1e-9, 1.0 - 1e-15, 1.0, 1.0 + 1e-15, 1.0 + 1e-9})
+          cosines.push_back(cos_critical * f);
       }
       cosines.push_back(1.0 / std::sqrt(1.0 + seen * seen));  // Brewster: Rp ≈ 0, its relative error tested too
       for (double c : cosines) {
@@ -283,7 +285,8 @@ TEST(FresnelStability, DielectricAgreesWithQuadNearCriticalAndBrewsterAngles) {
           ASSERT_GE(value, 0.0);
           ASSERT_LE(value, 1.0);
         }
-        const double error = std::max({relative_error(d.R, q.R), relative_error(d.Rs, q.Rs), relative_error(d.Rp, q.Rp)});
+        const double error =
+            std::max({relative_error(d.R, q.R), relative_error(d.Rs, q.Rs), relative_error(d.Rp, q.Rp)});
         EXPECT_LT(error, 4e-15) << "cos " << c << " eta " << eta << " side " << side;
         worst = std::max(worst, error);
       }

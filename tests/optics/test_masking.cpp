@@ -50,7 +50,9 @@ TEST(VCavity, HandComputedValues) {
   EXPECT_NEAR(masking_shadowing(MaskingModel::VCavity, *d, retro, retro, direction_from_degrees(40, 0)),
               0.34729635533386083, 1e-15);
   // Light and view in the specular plane on opposite sides, at 60°: h = n, G = min(1, 2·0.5/0.5) = 1.
-  EXPECT_EQ(masking_shadowing(MaskingModel::VCavity, *d, direction_from_degrees(60, 0), direction_from_degrees(60, 180), n), 1.0);
+  EXPECT_EQ(
+      masking_shadowing(MaskingModel::VCavity, *d, direction_from_degrees(60, 0), direction_from_degrees(60, 180), n),
+      1.0);
   // Back-facing facet (tilted 40° away from a light at 80°: ωo·m = cos 120° < 0) → 0.
   EXPECT_EQ(masking_shadowing(MaskingModel::VCavity, *d, retro, retro, direction_from_degrees(40, 180)), 0.0);
 }
@@ -112,7 +114,8 @@ TEST(Smith, SeparableIsTheProductOfG1AndRetroIsFinite) {
     const glm::dvec3 grazing = direction_from_degrees(89.9999, 30);
     for (MaskingModel model : kModels) {
       const double g = masking_shadowing(model, *d, grazing, grazing, grazing);
-      EXPECT_TRUE(std::isfinite(g) && g >= 0 && g < 1e-3) << name << " " << optics::masking_model_name(model) << " " << g;
+      EXPECT_TRUE(std::isfinite(g) && g >= 0 && g < 1e-3)
+          << name << " " << optics::masking_model_name(model) << " " << g;
     }
     // Exactly on the horizon G1 = 0, not NaN.
     EXPECT_EQ(d->G1(glm::dvec3(1, 0, 0)), 0.0) << name;
@@ -135,8 +138,9 @@ TEST(MaskingTemplates, QuadAgreementOnExtremeInputs) {
           const double lo = optics::ggx_lambda(wo.x, wo.y, wo.z, alpha, alpha);
           const quad qli = optics::beckmann_lambda<quad>(wi.x, wi.y, wi.z, alpha, alpha);
           const quad qlo = optics::ggx_lambda<quad>(wo.x, wo.y, wo.z, alpha, alpha);
-          worst = std::max({worst, std::abs(optics::smith_separable_G(li, lo) - double(optics::smith_separable_G(qli, qlo))),
-                            std::abs(optics::smith_correlated_G(li, lo) - double(optics::smith_correlated_G(qli, qlo)))});
+          worst = std::max(
+              {worst, std::abs(optics::smith_separable_G(li, lo) - double(optics::smith_separable_G(qli, qlo))),
+               std::abs(optics::smith_correlated_G(li, lo) - double(optics::smith_correlated_G(qli, qlo)))});
         }
       }
     }

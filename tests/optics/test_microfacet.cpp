@@ -46,7 +46,8 @@ double integrate_hemisphere(const std::function<double(const glm::dvec3&)>& f, d
   std::sort(breaks.begin(), breaks.end());
   double total = 0;
   for (std::size_t i = 0; i + 1 < breaks.size(); ++i)
-    if (breaks[i + 1] > breaks[i]) total += numerics::integrate_adaptive(over_phi, breaks[i], breaks[i + 1], 1e-10, 1e-11);
+    if (breaks[i + 1] > breaks[i])
+      total += numerics::integrate_adaptive(over_phi, breaks[i], breaks[i + 1], 1e-10, 1e-11);
   return total;
 }
 
@@ -135,8 +136,9 @@ TEST(MicrofacetFactory, NamesAndBadInput) {
 TEST(MicrofacetNormalization, ProjectedDIntegratesToOne) {
   for (const auto& c : all_cases()) {
     const auto d = make_distribution(c.name, c.alpha_x, c.alpha_y);
-    const double integral = integrate_hemisphere([&](const glm::dvec3& m) { return d->D(m) * m.z; },
-                                                 std::min(c.alpha_x, c.alpha_y), std::max(c.alpha_x, c.alpha_y), full_circle);
+    const double integral =
+        integrate_hemisphere([&](const glm::dvec3& m) { return d->D(m) * m.z; }, std::min(c.alpha_x, c.alpha_y),
+                             std::max(c.alpha_x, c.alpha_y), full_circle);
     EXPECT_NEAR(integral, 1.0, 1e-8) << describe(c);
   }
 }
@@ -292,10 +294,12 @@ TEST(QuadAgreement, ExtremeInputs) {
         if (std::isinf(value) && std::isinf(double(reference))) return 0.0;
         return double(fabsq(quad(value) - reference) / fabsq(reference));
       };
-      worst_D = std::max({worst_D, relative(optics::beckmann_D(x, y, z, alpha, 2 * alpha),
-                                            optics::beckmann_D<quad>(qx, qy, qz, alpha, 2 * alpha)),
-                          relative(optics::ggx_D(x, y, z, alpha, 2 * alpha), optics::ggx_D<quad>(qx, qy, qz, alpha, 2 * alpha)),
-                          relative(optics::gaussian_D(x, y, z, alpha, c), optics::gaussian_D<quad>(qx, qy, qz, alpha, qc))});
+      worst_D = std::max(
+          {worst_D,
+           relative(optics::beckmann_D(x, y, z, alpha, 2 * alpha),
+                    optics::beckmann_D<quad>(qx, qy, qz, alpha, 2 * alpha)),
+           relative(optics::ggx_D(x, y, z, alpha, 2 * alpha), optics::ggx_D<quad>(qx, qy, qz, alpha, 2 * alpha)),
+           relative(optics::gaussian_D(x, y, z, alpha, c), optics::gaussian_D<quad>(qx, qy, qz, alpha, qc))});
       const double lb = optics::beckmann_lambda(x, y, z, alpha, 2 * alpha);
       const double lg = optics::ggx_lambda(x, y, z, alpha, 2 * alpha);
       const quad qlb = optics::beckmann_lambda<quad>(qx, qy, qz, alpha, 2 * alpha);
@@ -343,10 +347,12 @@ TEST(SampleNormal, ChiSquareEveryDistribution) {
   std::uint64_t seed = 1;
   for (const auto& c : cases) {
     const auto d = make_distribution(c.name, c.alpha_x, c.alpha_y);
-    auto options = chi_square_options(std::max(c.alpha_x, c.alpha_y), kPi / 2, c.name == "gaussian" ? 200'000 : 500'000);
+    auto options =
+        chi_square_options(std::max(c.alpha_x, c.alpha_y), kPi / 2, c.name == "gaussian" ? 200'000 : 500'000);
     options.seed = seed++;
-    const auto result = numerics::chi_square_direction_test([&](const glm::dvec2& u) { return d->sample_normal(u); },
-                                                            [&](const glm::dvec3& m) { return d->pdf_normal(m); }, options);
+    const auto result =
+        numerics::chi_square_direction_test([&](const glm::dvec2& u) { return d->sample_normal(u); },
+                                            [&](const glm::dvec3& m) { return d->pdf_normal(m); }, options);
     EXPECT_TRUE(result.passed) << describe(c) << ": " << result.message;
   }
 }

@@ -27,7 +27,8 @@ std::vector<double> grid_cosines() {
   return cosines;
 }
 
-const std::vector<double> kIndexReal{1.0 + 1e-9, 1.0001, 1.005, 1.01, 1.5, 2.0, 10.0, 100.0, 1.0 / 1.5, 0.5, 0.05, 0.02};
+const std::vector<double> kIndexReal{1.0 + 1e-9, 1.0001, 1.005,     1.01, 1.5,  2.0,
+                                     10.0,       100.0,  1.0 / 1.5, 0.5,  0.05, 0.02};
 const std::vector<double> kIndexImaginary{0.0, 1e-12, 1e-3, 1e-2, 0.1, 1.0, 5.0, 20.0, 100.0, 1000.0};
 
 TEST(ConductorReflectance, AgreesWithTheReferenceFresnelOnTheExtremeGrid) {

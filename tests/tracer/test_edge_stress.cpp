@@ -76,7 +76,8 @@ TraceResult trace_at_edges(const TraceTarget& target, Directions directions, std
     const double along = random.uniform(), mode = random.uniform(), offset_draw = random.uniform();
     // The aim on edge `edge` (barycentric (u, v): v = 0, u + v = 1, u = 0), at a corner 1 in 8.
     const double s = mode < 0.125 ? 0.0 : along;
-    const glm::dvec2 on_edge = edge == 0 ? glm::dvec2(s, 0.0) : (edge == 1 ? glm::dvec2(1.0 - s, s) : glm::dvec2(0.0, s));
+    const glm::dvec2 on_edge =
+        edge == 0 ? glm::dvec2(s, 0.0) : (edge == 1 ? glm::dvec2(1.0 - s, s) : glm::dvec2(0.0, s));
     glm::dvec3 aim = scene.point_on_triangle(triangle, on_edge.x, on_edge.y);
     if (mode >= 0.25) {  // 3 in 4 beside the edge, into the triangle (towards its centroid) or out of it
       const glm::dvec3 centroid = scene.point_on_triangle(triangle, 1.0 / 3.0, 1.0 / 3.0);

@@ -18,8 +18,9 @@ using namespace gonio::tracer;
 // in the tile frame; pyramids, crossed grooves and a Gaussian heightfield are not.
 TEST(EntryStrata, GratingsAreStratifiedAcrossTheGroovesOnly) {
   EmbreeDevice device;
-  for (const std::string spec : {"vgroove:angle=45", "vgroove:angle=60,axis=30", "vgroove:distribution=beckmann,alpha=0.5,grooves=64",
-                                 "vcavity:distribution=beckmann,alpha=0.3", "flat"}) {
+  for (const std::string spec :
+       {"vgroove:angle=45", "vgroove:angle=60,axis=30", "vgroove:distribution=beckmann,alpha=0.5,grooves=64",
+        "vcavity:distribution=beckmann,alpha=0.3", "flat"}) {
     const TracedSample sample(device, geometry::make_microsurface(spec));
     EXPECT_TRUE(sample.scene().constant_along_y()) << spec;
     const EntryStrata strata = default_entry_strata(sample.scene(), 1000);
@@ -61,7 +62,8 @@ TEST(EntryStrata, EveryStratumGetsExactlyOneRay) {
 // numbers, bit for bit, with 1 and 2 threads, and every unit of energy accounted for.
 TEST(EntryStrata, WideGratingIsThreadCountIndependentAndConservesEnergy) {
   EmbreeDevice device;
-  const TracedSample sample(device, geometry::make_microsurface("vgroove:distribution=beckmann,alpha=0.5,grooves=4096"));
+  const TracedSample sample(device,
+                            geometry::make_microsurface("vgroove:distribution=beckmann,alpha=0.5,grooves=4096"));
   TraceSettings settings;
   settings.incident_direction = direction_from_degrees(30.0, 0.0);
   settings.rays = 40000;

@@ -523,7 +523,8 @@ TEST(Determinism, OneAndTwoThreadsGiveIdenticalResults) {
     EXPECT_EQ(one.energy.absorbed[w], two.energy.absorbed[w]);
   }
   ASSERT_EQ(one.energy.bounce_energy.size(), two.energy.bounce_energy.size());
-  for (std::size_t k = 0; k < one.energy.bounce_energy.size(); ++k) EXPECT_EQ(one.energy.bounce_energy[k], two.energy.bounce_energy[k]);
+  for (std::size_t k = 0; k < one.energy.bounce_energy.size(); ++k)
+    EXPECT_EQ(one.energy.bounce_energy[k], two.energy.bounce_energy[k]);
   ASSERT_EQ(one.sinks.size(), 30u);
   double escaped_from_sinks = 0.0;
   std::size_t records = 0;

@@ -247,7 +247,8 @@ TEST(Watertight, RaysAimedAtVerticesOf2DSurfacesNeverLeak) {
 // traces the run again from beside the ray, from its start before the wrap.
 TEST(Watertight, RaysCrossingTheWrapPlaneAtARimNeverLeak) {
   EmbreeDevice device;
-  for (const std::string spec : {"vgroove:distribution=beckmann,alpha=3,grooves=64", "vgroove:distribution=beckmann,alpha=0.5,grooves=64"}) {
+  for (const std::string spec :
+       {"vgroove:distribution=beckmann,alpha=3,grooves=64", "vgroove:distribution=beckmann,alpha=0.5,grooves=64"}) {
     const TracedSample sample(device, geometry::make_microsurface(spec));
     for (const double theta : {5.0, 20.0, 40.0}) {
       for (const double phi : {160.0, 180.0, 200.0, 340.0, 0.0, 20.0}) {

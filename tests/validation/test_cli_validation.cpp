@@ -48,7 +48,8 @@ TEST(ValidateCommand, FailsWhenTheAnalyticSideIsWrong) {
 
 TEST(ValidateCommand, FlatGoldFollowsTheFresnelCurve) {
   const auto out = fresh_directory("validate-flat");
-  const auto run = run_gonio("validate --sample flat --material Au --wavelength 550 --json --out " + out.string(), Captured::Stdout);
+  const auto run =
+      run_gonio("validate --sample flat --material Au --wavelength 550 --json --out " + out.string(), Captured::Stdout);
   ASSERT_EQ(run.exit_code, 0) << run.output;
   EXPECT_TRUE(nlohmann::json::parse(run.output)["passed"].get<bool>());
   EXPECT_TRUE(std::filesystem::exists(out / "fresnel.png"));
@@ -63,7 +64,8 @@ TEST(ValidateCommand, RejectsASampleWithoutAValidationSet) {
 
 TEST(ConvergenceCommand, VCavityErrorFallsWithTheBudget) {
   const auto out = fresh_directory("convergence");
-  const auto run = run_gonio("convergence --case vcavity --budgets 4000,64000 --json --out " + out.string(), Captured::Stdout);
+  const auto run =
+      run_gonio("convergence --case vcavity --budgets 4000,64000 --json --out " + out.string(), Captured::Stdout);
   ASSERT_EQ(run.exit_code, 0) << run.output;
   const auto j = nlohmann::json::parse(run.output);
   EXPECT_TRUE(std::filesystem::exists(out / "convergence-vcavity.md"));

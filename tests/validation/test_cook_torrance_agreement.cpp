@@ -66,9 +66,10 @@ TEST(CookTorranceAgreement, VCavitySingleBounceMatchesTheMicrofacetFormula) {
       const double z = (simulated - expected) / sigma;
       sum_z2 += z * z;
       ++count;
-      EXPECT_LT(std::abs(z), 4.0) << c.distribution << " alpha " << c.alpha << " eta " << c.eta << " theta_i " << c.theta_i
-                                  << " detector (" << reading.position.theta_deg << ", " << reading.position.phi_deg
-                                  << "): simulated " << simulated << " ± " << sigma << ", Cook-Torrance " << expected;
+      EXPECT_LT(std::abs(z), 4.0) << c.distribution << " alpha " << c.alpha << " eta " << c.eta << " theta_i "
+                                  << c.theta_i << " detector (" << reading.position.theta_deg << ", "
+                                  << reading.position.phi_deg << "): simulated " << simulated << " ± " << sigma
+                                  << ", Cook-Torrance " << expected;
     }
   }
   std::cout << "Cook-Torrance agreement: mean z^2 = " << sum_z2 / count << " over " << count << " readings\n";

@@ -77,10 +77,12 @@ TEST(Truths, MirrorGratingClosedFormMatchesTheTracer) {
     std::vector<double> truth;
     for (const auto& e : exits) {
       // Merge exits of one direction (different bounce counts) into one detector.
-      const measurement::DetectorPosition p{degrees_from_radians(theta_of(e.direction)), degrees_from_radians(phi_of(e.direction))};
+      const measurement::DetectorPosition p{degrees_from_radians(theta_of(e.direction)),
+                                            degrees_from_radians(phi_of(e.direction))};
       bool merged = false;
       for (std::size_t k = 0; k < settings.detectors.size(); ++k)
-        if (std::abs(settings.detectors[k].theta_deg - p.theta_deg) < 1e-6 && std::abs(settings.detectors[k].phi_deg - p.phi_deg) < 1e-6)
+        if (std::abs(settings.detectors[k].theta_deg - p.theta_deg) < 1e-6 &&
+            std::abs(settings.detectors[k].phi_deg - p.phi_deg) < 1e-6)
           truth[k] += e.energy, merged = true;
       if (!merged && p.theta_deg < 89.0) settings.detectors.push_back(p), truth.push_back(e.energy);
     }
