@@ -168,8 +168,8 @@ const std::vector<std::uint8_t> kReadStatus{0x00, 0x07, 0x00, 0x00, 0x00, 0x06, 
 
 }  // namespace
 
-// The server used to close on EOF before parsing what it had buffered: a STOP written just
-// before the close was never executed (5 of 5 tries), a write then close lost 39 of 40 times.
+// A peer's EOF must not discard what it sent before it: a server that closes on EOF before
+// parsing its buffer never executes a STOP written just before the close (5 of 5 tries here).
 TEST(ServerRobustness, AStopSentJustBeforeTheClientClosesIsExecuted) {
   RunningServer s(test_config(1.0));  // real time: the move below takes 0.8 s
   InstrumentClient client(s.endpoint());
