@@ -48,6 +48,10 @@ template <class T> CavityAngles<T> cavity_angles(const Vec3<T>& wi, const Vec3<T
   return angles;
 }
 
+// The coefficients both forms share, of s2 = σ²: C1 = A and the factor of C2 = B.
+template <class T> T coefficient_a(T s2) { return T(1) - T(0.5) * s2 / (s2 + T(0.33)); }
+template <class T> T coefficient_b(T s2) { return T(0.45) * s2 / (s2 + T(0.09)); }
+
 template <class T> struct Terms {
   T single_bounce, interreflection;
 };
@@ -58,9 +62,8 @@ template <class T> Terms<T> full_model(T rho, T sigma_rad, const Vec3<T>& wi, co
   if (!above_horizon(wi, wo)) return {T(0), T(0)};
   const CavityAngles<T> a = cavity_angles(wi, wo);
   const T s2 = sigma_rad * sigma_rad, two_beta_over_pi = T(2) * a.beta / pi<T>();
-  const T c1 = T(1) - T(0.5) * s2 / (s2 + T(0.33));
-  const T k2 = T(0.45) * s2 / (s2 + T(0.09));
-  const T c2 = k2 * (a.cos_delta_phi >= T(0) ? a.sin_alpha : a.sin_alpha_minus_cubed);
+  const T c1 = coefficient_a(s2);
+  const T c2 = coefficient_b(s2) * (a.cos_delta_phi >= T(0) ? a.sin_alpha : a.sin_alpha_minus_cubed);
   const T c3 = T(0.125) * s2 / (s2 + T(0.09)) * sqr(T(4) * a.alpha * a.beta / sqr(pi<T>()));
   // The fitted C2 overshoots at grazing forward scatter (cos Δφ < 0, β → 90°): for σ ≳ 38° the bracket
   // dips below 0 there; a reflected radiance cannot, so L1 stops at 0.
@@ -92,24 +95,32 @@ class OrenNayarQualitativeBrdf final : public FormulaBrdf<OrenNayarQualitativeBr
     if (!above_horizon(wi, wo)) return T(0);
     const CavityAngles<T> a = cavity_angles(wi, wo);
     const T s2 = T(sigma_rad_) * T(sigma_rad_);
-    const T big_a = T(1) - T(0.5) * s2 / (s2 + T(0.33)), big_b = T(0.45) * s2 / (s2 + T(0.09));
-    return T(rho_) / pi<T>() * (big_a + big_b * max(T(0), a.cos_delta_phi) * a.sin_alpha * a.tan_beta);
+    return T(rho_) / pi<T>() *
+           (coefficient_a(s2) + coefficient_b(s2) * max(T(0), a.cos_delta_phi) * a.sin_alpha * a.tan_beta);
   }
 
  private:
   double rho_, sigma_rad_;
 };
 
-const std::vector<ParameterSpec> kOrenNayarParameters = {
-    {"rho", 0.8, 0.0, 1.0, "albedo of the Lambertian facets"},
-    {"sigma_deg", 20.0, 0.0, 60.0, "standard deviation of the facet slope angle, degrees (0: Lambert)"},
-};
-
-// Shared by both forms: what the paper's approximations promise and what they do not.
-constexpr const char* kOrenNayarLimits =
-    " Reciprocal (symmetric in theta_i, theta_o and in phi_o - phi_i). NOT energy-bounded: the "
-    "fitted C2 term lets the directional albedo exceed rho slightly towards grazing light "
-    "(qualitative form: A + B/2 = 1.005 at sigma = 17 deg, theta_i -> 90 deg).";
+// Both forms: the same parameters, and what the paper's approximations promise and what they do not.
+template <class Form> std::unique_ptr<BrdfModel> oren_nayar_model(std::string name, const std::string& formula) {
+  ModelTraits traits{
+      .name = std::move(name),
+      .description = formula +
+                     " Reciprocal (symmetric in theta_i, theta_o and in phi_o - phi_i). NOT energy-bounded: the "
+                     "fitted C2 term lets the directional albedo exceed rho slightly towards grazing light "
+                     "(qualitative form: A + B/2 = 1.0055 at sigma = 17 deg, theta_i -> 90 deg).",
+      .parameters = {{"rho", 0.8, 0.0, 1.0, "albedo of the Lambertian facets"},
+                     {"sigma_deg", 20.0, 0.0, 60.0,
+                      "standard deviation of the facet slope angle, degrees (0: Lambert)"}},
+      .reciprocal = true,
+      .energy_bounded = false,
+  };
+  return std::make_unique<DescribedModel>(std::move(traits), [](std::span<const double> p) {
+    return std::make_unique<Form>(p[0], radians_from_degrees(p[1]));
+  });
+}
 
 }  // namespace
 
@@ -119,36 +130,20 @@ OrenNayarTerms oren_nayar_terms(double rho, double sigma_rad, const glm::dvec3& 
 }
 
 std::unique_ptr<BrdfModel> make_oren_nayar() {
-  ModelTraits traits{
-      .name = "oren-nayar",
-      .description = std::string("Oren-Nayar full model (Oren & Nayar 1994, SIGGRAPH '94, eqs. 26-30): Lambertian "
-                                 "V-cavities, Gaussian facet slopes of std sigma; f = L1 + L2, L1 = rho/pi [C1 + "
-                                 "cos(dphi) C2 tan(beta) + (1 - |cos(dphi)|) C3 tan((alpha + beta)/2)], L2 = 0.17 "
-                                 "rho^2/pi sigma^2/(sigma^2 + 0.13) [1 - cos(dphi) (2 beta/pi)^2] (interreflection).") +
-                     kOrenNayarLimits,
-      .parameters = kOrenNayarParameters,
-      .reciprocal = true,
-      .energy_bounded = false,
-  };
-  return std::make_unique<DescribedModel>(std::move(traits), [](std::span<const double> p) {
-    return std::make_unique<OrenNayarBrdf>(p[0], radians_from_degrees(p[1]));
-  });
+  return oren_nayar_model<OrenNayarBrdf>(
+      "oren-nayar",
+      "Oren-Nayar full model (Oren & Nayar 1994, SIGGRAPH '94, eqs. 26-30): Lambertian V-cavities, Gaussian facet "
+      "slopes of std sigma; f = L1 + L2, L1 = rho/pi [C1 + cos(dphi) C2 tan(beta) + (1 - |cos(dphi)|) C3 "
+      "tan((alpha + beta)/2)], L2 = 0.17 rho^2/pi sigma^2/(sigma^2 + 0.13) [1 - cos(dphi) (2 beta/pi)^2] "
+      "(interreflection).");
 }
 
 std::unique_ptr<BrdfModel> make_oren_nayar_qualitative() {
-  ModelTraits traits{
-      .name = "oren-nayar-qualitative",
-      .description = std::string("Oren-Nayar qualitative model (Oren & Nayar 1994, eq. 30): f = rho/pi [A + B "
-                                 "max(0, cos(dphi)) sin(alpha) tan(beta)], A = 1 - 0.5 sigma^2/(sigma^2 + 0.33), "
-                                 "B = 0.45 sigma^2/(sigma^2 + 0.09); one bounce, no interreflection.") +
-                     kOrenNayarLimits,
-      .parameters = kOrenNayarParameters,
-      .reciprocal = true,
-      .energy_bounded = false,
-  };
-  return std::make_unique<DescribedModel>(std::move(traits), [](std::span<const double> p) {
-    return std::make_unique<OrenNayarQualitativeBrdf>(p[0], radians_from_degrees(p[1]));
-  });
+  return oren_nayar_model<OrenNayarQualitativeBrdf>(
+      "oren-nayar-qualitative",
+      "Oren-Nayar qualitative model (Oren & Nayar 1994, eq. 30): f = rho/pi [A + B max(0, cos(dphi)) sin(alpha) "
+      "tan(beta)], A = 1 - 0.5 sigma^2/(sigma^2 + 0.33), B = 0.45 sigma^2/(sigma^2 + 0.09); one bounce, no "
+      "interreflection.");
 }
 
 }  // namespace gonio::models
