@@ -645,7 +645,6 @@ inline void PathWalker<Facets>::retry_after_slip(Path& path) {
   path.wraps = run_start.wraps;
   path.near_border = path.previous_triangle != UINT32_MAX;
   path.clear_radius = 0.0;
-  path.next_query_streamed = false;
   ++path.slip_retries;
   ++tally_.slip_retries;
 }

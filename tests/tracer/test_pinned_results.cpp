@@ -11,6 +11,7 @@
 // result fails here. The values are those of x86-64 with Debian 12's GCC (the build's
 // -ffp-contract=off and the bit-identical Fresnel clones make them independent of the CPU's ISA).
 #include "common/scratch_files.h"
+#include "common/traced_sample.h"
 #include "core/conventions.h"
 #include "geometry/mesh_io.h"
 #include "geometry/microsurface.h"
@@ -101,13 +102,6 @@ TraceSettings settings_at(double theta_deg, double phi_deg, std::uint64_t rays) 
 
 const std::complex<double> kGold(0.43, 2.455);
 
-// A square pyramid three times taller than wide over [0, 1]²: a finite (non-periodic) mesh.
-std::string write_tall_pyramid() {
-  const auto file = gonio::testing::fresh_directory("pinned-results") / "tall-pyramid.obj";
-  std::ofstream(file) << "v 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nv 0.5 0.5 3\nf 1 2 5\nf 2 3 5\nf 3 4 5\nf 4 1 5\n";
-  return file.string();
-}
-
 // A generated Gaussian tile written out and read back as a periodic mesh: traced without clear starts.
 std::string write_gaussian_tile() {
   const auto file = gonio::testing::fresh_directory("pinned-results-tile") / "gaussian.obj";
@@ -186,10 +180,7 @@ std::vector<PinnedCase> pinned_cases() {
          const glm::dvec3 down = -s.incident_direction;
          s.entry_point = [&scene, down](std::uint64_t, RayRandomStream& random) {
            const auto triangle = static_cast<std::uint32_t>(random.uniform() * scene.triangle_count());
-           const glm::dvec3 aim = scene.point_on_triangle(triangle, 0.0, 0.0);
-           const glm::dvec3 top = aim + down * ((scene.upper().z - aim.z) / down.z);
-           const glm::dvec2 unit = (glm::dvec2(top) - glm::dvec2(scene.lower())) / scene.period();
-           return unit - glm::floor(unit);
+           return gonio::testing::entry_towards(scene, scene.point_on_triangle(triangle, 0.0, 0.0), down);
          };
        },
        0xcae2c376c3b8e178ull, 53778, 20337, 63, 9},
@@ -205,7 +196,8 @@ std::vector<PinnedCase> pinned_cases() {
       {"imported periodic mesh, gold", "mesh:" + write_gaussian_tile() + ",periodic=1",
        gold_at(35.0, 20.0, 20000),
        0x70584aed4c1fc2ccull, 56334, 0, 0, 7},
-      {"finite tall mesh, oblique, gold", "mesh:" + write_tall_pyramid(),
+      // A pyramid three times taller than wide.
+      {"finite tall mesh, oblique, gold", "mesh:" + gonio::testing::write_pyramid_obj("pinned-results", 3.0),
        gold_at(70.0, 20.0, 20000),
        0xe8f671a107e5f51aull, 40000, 0, 0, 1},
       {"Lambertian facets, two wavelengths", "lambertian:albedo=0.5",

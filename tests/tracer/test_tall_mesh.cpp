@@ -8,21 +8,13 @@
 
 #include <gtest/gtest.h>
 
-#include <fstream>
 
 namespace gonio::tracer {
 namespace {
 
-// A square pyramid over [0, 1]², apex at height `height` (mm): it covers its whole rectangle.
-std::string write_pyramid(double height) {
-  const auto file = gonio::testing::fresh_directory("tall-mesh") / "pyramid.obj";
-  std::ofstream(file) << "v 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nv 0.5 0.5 " << height
-                      << "\nf 1 2 5\nf 2 3 5\nf 3 4 5\nf 4 1 5\n";
-  return file.string();
-}
-
 TEST(TallMesh, AnObliqueBeamFillsTheRectangleOfATallMesh) {
-  const gonio::testing::TracedSampleFixture fixture("mesh:" + write_pyramid(3.0));
+  const gonio::testing::TracedSampleFixture fixture("mesh:" +
+                                                    gonio::testing::write_pyramid_obj("tall-mesh", 3.0));
   for (double theta_i_deg : {0.0, 30.0, 60.0, 80.0}) {
     TraceSettings settings;
     settings.incident_direction = direction_from_degrees(theta_i_deg, 20.0);
