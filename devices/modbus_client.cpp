@@ -266,28 +266,45 @@ InstrumentStatus InstrumentClient::home(std::chrono::milliseconds timeout) {
   return wait_until([](const InstrumentStatus& s) { return s.homed() && !s.moving(); }, timeout, "HOME");
 }
 
-void InstrumentClient::write_targets(const Pose& pose) {
+namespace {
+
+// Holding 0-9: the five axis targets.
+std::vector<std::uint16_t> target_words(const Pose& pose) {
   std::vector<std::uint16_t> words;
   for (double deg : {pose.light_theta_deg, pose.light_phi_deg, pose.detector_theta_deg, pose.detector_phi_deg,
                      pose.sample_rotation_deg}) {
     const auto w = encode_f32(static_cast<float>(deg));
     words.insert(words.end(), w.begin(), w.end());
   }
-  write_registers(holding::light_theta_target.address, words);
+  return words;
+}
+
+// Holding 10-15: wavelength, rays per exposure, aperture (the seed is a register of its own).
+std::vector<std::uint16_t> detector_words(const DetectorSettings& settings) {
+  std::vector<std::uint16_t> words;
+  for (auto w : {encode_f32(static_cast<float>(settings.wavelength_nm)), encode_u32(settings.rays_per_exposure),
+                 encode_f32(static_cast<float>(settings.aperture_half_angle_deg))})
+    words.insert(words.end(), w.begin(), w.end());
+  return words;
+}
+
+bool in_position(const InstrumentStatus& s) { return !s.moving(); }
+constexpr const char* kInPosition = "MOVE (in position)";
+
+}  // namespace
+
+void InstrumentClient::write_targets(const Pose& pose) {
+  write_registers(holding::light_theta_target.address, target_words(pose));
 }
 
 InstrumentStatus InstrumentClient::move_to(const Pose& pose, std::chrono::milliseconds timeout) {
   write_targets(pose);
   command(Command::move);
-  return wait_until([](const InstrumentStatus& s) { return !s.moving(); }, timeout, "MOVE (in position)");
+  return wait_until(in_position, timeout, kInPosition);
 }
 
 void InstrumentClient::configure_detector(const DetectorSettings& settings) {
-  std::vector<std::uint16_t> words;
-  for (auto w : {encode_f32(static_cast<float>(settings.wavelength_nm)), encode_u32(settings.rays_per_exposure),
-                 encode_f32(static_cast<float>(settings.aperture_half_angle_deg))})
-    words.insert(words.end(), w.begin(), w.end());
-  write_registers(holding::wavelength_nm.address, words);
+  write_registers(holding::wavelength_nm.address, detector_words(settings));
   write_u32(holding::measurement_seed, settings.seed);
 }
 
@@ -314,19 +331,14 @@ HemisphereGrid InstrumentClient::measure_hemisphere(int theta_bins, int phi_bins
 
 InstrumentStatus InstrumentClient::move_with_settings(const Pose& pose, const DetectorSettings& settings,
                                                       std::chrono::milliseconds timeout) {
-  std::vector<std::uint16_t> words;  // holding 0-15: five targets, wavelength, rays, aperture
-  for (double deg : {pose.light_theta_deg, pose.light_phi_deg, pose.detector_theta_deg, pose.detector_phi_deg,
-                     pose.sample_rotation_deg, settings.wavelength_nm}) {
-    const auto w = encode_f32(static_cast<float>(deg));
-    words.insert(words.end(), w.begin(), w.end());
-  }
-  for (auto w : {encode_u32(settings.rays_per_exposure),
-                 encode_f32(static_cast<float>(settings.aperture_half_angle_deg))})
-    words.insert(words.end(), w.begin(), w.end());
-  static_assert(holding::light_theta_target.address == 0 && holding::command.address == 16,
+  std::vector<std::uint16_t> words = target_words(pose);  // holding 0-15: targets, then the detector settings
+  const std::vector<std::uint16_t> detector = detector_words(settings);
+  words.insert(words.end(), detector.begin(), detector.end());
+  static_assert(holding::light_theta_target.address == 0 && holding::wavelength_nm.address == 10 &&
+                    holding::command.address == 16,
                 "the move block is holding 0-16: targets, detector settings, then the command");
   write_command_block(holding::light_theta_target.address, std::move(words), Command::move);
-  return wait_until([](const InstrumentStatus& s) { return !s.moving(); }, timeout, "MOVE (in position)");
+  return wait_until(in_position, timeout, kInPosition);
 }
 
 InstrumentStatus InstrumentClient::measure_at(const Pose& pose, const DetectorSettings& settings,
