@@ -37,10 +37,11 @@ std::string polar_frame() {
       "set xlabel \"radius θ_r (0° centre, 90° rim), angle φ_r\" offset 0,-0.5\n"
       "set style textbox opaque noborder\n";
   constexpr double kThetaLabelPhiDeg = -67.5;  // between two φ grid lines, clear of the plane of incidence
-  for (int theta = 30; theta <= 90; theta += 30)
+  for (int theta = 30; theta <= 90; theta += 30) {
+    const HemisphereMarker at{double(theta), kThetaLabelPhiDeg};
     frame += fmt::format("set label {} \"{}°\" at {:.6g},{:.6g} center front boxed font \",9\"\n", 10 + theta / 30,
-                         theta, theta * std::cos(radians_from_degrees(kThetaLabelPhiDeg)),
-                         theta * std::sin(radians_from_degrees(kThetaLabelPhiDeg)));
+                         theta, at.x(), at.y());
+  }
   return frame;
 }
 

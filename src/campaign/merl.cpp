@@ -240,13 +240,9 @@ MerlTable merl_from_tallies(const TabulatedIsotropicBrdf& red, const TabulatedIs
   // The channels of a scan share one grid: one stencil serves all three.
   const bool one_grid = red.same_grid(green) && red.same_grid(blue);
   return MerlTable::from_function([&](const glm::dvec3& wi, const glm::dvec3& wo) -> std::optional<Rgb> {
-    Rgb value;
-    if (one_grid) {
-      const TabulatedIsotropicBrdf::Stencil stencil = red.stencil(wi, wo);
-      value = {red.evaluate(stencil), green.evaluate(stencil), blue.evaluate(stencil)};
-    } else {
-      value = {red(wi, wo), green(wi, wo), blue(wi, wo)};
-    }
+    const TabulatedIsotropicBrdf::Stencil stencil = red.stencil(wi, wo);
+    const Rgb value = {red.evaluate(stencil), green.evaluate(one_grid ? stencil : green.stencil(wi, wo)),
+                       blue.evaluate(one_grid ? stencil : blue.stencil(wi, wo))};
     if (!std::all_of(value.begin(), value.end(), [](double v) { return std::isfinite(v); })) return std::nullopt;
     return value;
   });

@@ -356,7 +356,7 @@ RunSummary run_campaign(const Campaign& campaign, const RunOptions& options) {
         client.reset_alarm();
       }
       result.time_unix_s = now_unix_s();
-      journal->append(result);  // durable before the next point starts
+      journal->append(result);  // written before the next point (SIGKILL-safe); fsynced by group commit
       contents.results[index] = result;
       if (result.status != "ok") ++summary.failed;
       ++summary.measured;
