@@ -81,12 +81,6 @@ template <class T> struct CosineAndComplement {
   T cos, one_minus_cos;
 };
 
-// a·b exactly, as hi + lo (TwoProduct with a fused multiply-add; optics/fresnel.h).
-template <class T> optics::detail::TwoFold<T> exact_product(T a, T b) {
-  const T p = a * b;
-  return {p, math::fma(a, b, -p)};
-}
-
 // r·ωo for r = (−ωi.x, −ωi.y, ωi.z), the mirror direction of ωi (Phong's R). 1 − r·ωo as
 // |r − ωo|²/2 (equal for unit vectors), whose components are differences of nearly equal inputs
 // near the highlight, hence exact; r·ωo itself from it while it is ≥ 1/2, and below that as a
@@ -96,6 +90,7 @@ template <class T> CosineAndComplement<T> cosines_to_mirror(const Vec3<T>& wi, c
   const T one_minus_cos = (dx * dx + dy * dy + dz * dz) / T(2);
   if (one_minus_cos <= T(0.5)) return {T(1) - one_minus_cos, one_minus_cos};
   // Each product exact, summed as if in twice the precision (fresnel.h's Sum2).
+  using optics::detail::exact_product;
   const T cos = optics::detail::accurate_sum(exact_product(wi.z, wo.z), exact_product(-wi.x, wo.x),
                                              exact_product(-wi.y, wo.y));
   return {cos, one_minus_cos};

@@ -38,7 +38,7 @@ template <class T> CavityAngles<T> cavity_angles(const Vec3<T>& wi, const Vec3<T
   angles.cos_delta_phi = T(0);
   angles.one_minus_abs_cos_delta_phi = T(1);
   if (sin_i > T(0) && sin_o > T(0)) {
-    using optics::detail::accurate_sum;
+    using optics::detail::accurate_sum, optics::detail::exact_product;
     const T dot = accurate_sum(exact_product(wi.x, wo.x), exact_product(wi.y, wo.y));
     const T cross = accurate_sum(exact_product(wi.x, wo.y), -exact_product(wi.y, wo.x));
     const T scale = sin_i * sin_o;

@@ -40,18 +40,21 @@ template <class T> struct TwoFold {
   TwoFold operator-() const { return {-hi, -lo}; }
 };
 
-// a² exactly as hi + lo, with the exact product of a fused multiply-add (TwoProduct,
-// Ogita, Rump & Oishi, "Accurate sum and dot product", SIAM J. Sci. Comput. 26:1955, 2005).
-template <class T> TwoFold<T> square(T a) {
-  const T hi = a * a;
-  return {hi, math::fma(a, a, -hi)};
+// a·b exactly as hi + lo, with a fused multiply-add (TwoProduct, Ogita, Rump & Oishi, "Accurate
+// sum and dot product", SIAM J. Sci. Comput. 26:1955, 2005).
+template <class T> TwoFold<T> exact_product(T a, T b) {
+  const T hi = a * b;
+  return {hi, math::fma(a, b, -hi)};
 }
+
+// a² exactly as hi + lo.
+template <class T> TwoFold<T> square(T a) { return exact_product(a, a); }
 
 // (a·b)² as hi + lo: a·b = x + x_lo exactly, then x² exactly; only the tiny x_lo² is dropped.
 template <class T> TwoFold<T> square_of_product(T a, T b) {
-  const T x = a * b, x_lo = math::fma(a, b, -x);
-  const TwoFold<T> x2 = square(x);
-  return {x2.hi, x2.lo + T(2) * x * x_lo};
+  const TwoFold<T> x = exact_product(a, b);
+  const TwoFold<T> x2 = square(x.hi);
+  return {x2.hi, x2.lo + T(2) * x.hi * x.lo};
 }
 
 // a / b for the real (lossless) and complex (absorbing) instantiations of fresnel_interface; the
