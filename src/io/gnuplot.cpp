@@ -100,11 +100,16 @@ std::string PlotStatus::message() const {
   return {};
 }
 
+namespace {
+
+// Writes the job's data files and its script; throws naming the file that could not be written.
 void write_plot_files(const PlotJob& job) {
   for (const PlotDataFile& file : job.data) write_text(job.directory / file.name, file.text);
   write_text(job.script_path(),
              job.terminal + fmt::format("set output {}\n", gnuplot_quote(job.stem + ".png")) + job.commands);
 }
+
+}  // namespace
 
 PlotStatus render(const PlotJob& job, const std::string& gnuplot) {
   write_plot_files(job);

@@ -51,11 +51,8 @@ struct PlotStatus {
 // The program run for gnuplot: a name looked up in PATH or a path.
 inline constexpr const char* kGnuplotProgram = "gnuplot";
 
-// Writes the job's data files and its script; throws naming the file that could not be written.
-void write_plot_files(const PlotJob& job);
-
-// Writes the job's files (write_plot_files), removes an
-// old PNG, runs gnuplot and reports what happened. gnuplot's output is appended to
+// Writes the job's data files and its script (throwing naming a file that could not be written),
+// removes an old PNG, runs gnuplot and reports what happened. gnuplot's output is appended to
 // DIRECTORY/gnuplot.log.
 PlotStatus render(const PlotJob& job, const std::string& gnuplot = kGnuplotProgram);
 
