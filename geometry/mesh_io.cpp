@@ -306,14 +306,19 @@ void check_off(std::istream& in, const std::string& path, std::uint64_t file_siz
   }
 }
 
+// What OpenMesh trusts or drops silently, per format: a non-finite vertex (named; OpenMesh would
+// drop it) and the structure its readers take on faith.
 void check_before_openmesh(const std::string& path, MeshFormat format) {
   std::ifstream in(path, std::ios::binary);
   const std::uint64_t file_size = std::filesystem::file_size(path);
   switch (format) {
-    case MeshFormat::Obj: check_obj_faces(in, path); break;
+    case MeshFormat::Obj:
+      TextVertexCheck(path).check(format);
+      check_obj_faces(in, path);
+      break;
     case MeshFormat::Ply: check_ply(in, path, file_size); break;
     case MeshFormat::Off: check_off(in, path, file_size); break;
-    case MeshFormat::Stl: break;  // nothing known that OpenMesh's STL reader trusts
+    case MeshFormat::Stl: TextVertexCheck(path).check(format); break;  // nothing else known that OpenMesh trusts
   }
 }
 
@@ -333,8 +338,7 @@ TriMesh read_mesh_file(const std::string& path) {
   const MeshFormat format = mesh_format_of(path);
   std::error_code error;
   if (!std::filesystem::is_regular_file(path, error)) throw std::runtime_error("mesh file " + path + ": not found");
-  TextVertexCheck(path).check(format);  // a non-finite vertex, named (OpenMesh would drop it)
-  check_before_openmesh(path, format);   // the structure OpenMesh trusts (and a PLY or OFF file's vertices)
+  check_before_openmesh(path, format);
   TriMesh mesh;
   OpenMesh::IO::Options options;
   const QuietOpenMeshLog quiet;
