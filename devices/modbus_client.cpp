@@ -373,7 +373,8 @@ HemisphereGrid InstrumentClient::read_tally_planes(const InstrumentStatus& statu
   grid.theta_bins = grid.status.tally_theta_bins;
   grid.phi_bins = grid.status.tally_phi_bins;
   const int cells = grid.theta_bins * grid.phi_bins;
-  constexpr int kCellsPerRead = MODBUS_MAX_READ_REGISTERS / 2;  // 62 cells = 124 registers
+  static_assert(2 * tally::cells_per_read <= MODBUS_MAX_READ_REGISTERS);
+  constexpr int kCellsPerRead = tally::cells_per_read;
   for (auto [base, plane] :
        {std::pair{tally::brdf_base, &grid.brdf}, std::pair{tally::brdf_stderr_base, &grid.brdf_stderr}}) {
     plane->reserve(std::size_t(cells));

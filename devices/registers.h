@@ -119,6 +119,8 @@ inline constexpr std::uint16_t brdf_base = 1000;          // .. 1000 + 2·8192 �
 inline constexpr std::uint16_t brdf_stderr_base = 20000;  // .. 36383
 inline constexpr int input_space = brdf_stderr_base + 2 * max_cells;  // input addresses the server maps
 inline constexpr int default_theta_bins = 45, default_phi_bins = 90;  // power-on: 2° × 4° bins
+// Cells per FC04 read of a plane: 62 f32 cells = 124 registers, within Modbus' 125 per read.
+inline constexpr int cells_per_read = 125 / 2;
 }  // namespace tally
 
 

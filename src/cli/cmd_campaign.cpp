@@ -5,6 +5,7 @@
 #include "devices/axis.h"
 #include "devices/detector/tracer_backend.h"
 #include "devices/instrument_config.h"
+#include "devices/registers.h"
 
 #include <fmt/format.h>
 #include <spdlog/spdlog.h>
@@ -58,7 +59,7 @@ int dry_run(const campaign::Campaign& c) {
   for (const auto& [reason, count] : plan.skip_reasons()) std::cout << fmt::format("  skipped {}: {}\n", count, reason);
   // The link, as the time budget of a run measures it: requests per point (a detector point: seed,
   // MOVE block, MEASURE and about two status polls each for motion and result; a hemispherical one
-  // adds its tally in reads of 62 cells per plane) at an assumed loopback round trip.
+  // adds its tally in reads of tally::cells_per_read cells per plane) at an assumed loopback round trip.
   constexpr double kAssumedRequestS = 100e-6;
   std::size_t requests = 0;
   for (const campaign::PlannedPoint& point : plan.points) {
@@ -66,7 +67,8 @@ int dry_run(const campaign::Campaign& c) {
     requests += 7;
     if (point.hemispherical) {
       const auto& scan = std::get<campaign::MerlScan>(c.scans[point.scan].definition);
-      requests += 1 + 2 * std::size_t((scan.theta_o_bins * scan.phi_o_bins + 61) / 62);
+      constexpr int kCellsPerRead = devices::tally::cells_per_read;
+      requests += 1 + 2 * std::size_t((scan.theta_o_bins * scan.phi_o_bins + kCellsPerRead - 1) / kCellsPerRead);
     }
   }
   const double link_s = double(requests) * kAssumedRequestS;
