@@ -99,6 +99,13 @@ struct LinkStatistics {
   std::uint64_t requests = 0;
   double request_s = 0.0;     // inside libmodbus calls
   double poll_sleep_s = 0.0;  // sleeping between polls of wait_until
+
+  LinkStatistics& operator+=(const LinkStatistics& other) {
+    requests += other.requests;
+    request_s += other.request_s;
+    poll_sleep_s += other.poll_sleep_s;
+    return *this;
+  }
 };
 
 class InstrumentClient {

@@ -80,12 +80,6 @@ std::unique_ptr<EmbeddedInstrument> start_embedded(const devices::InstrumentConf
   return instrument;
 }
 
-void add_link_statistics(TimeBudget& budget, const devices::LinkStatistics& link) {
-  budget.modbus_requests += link.requests;
-  budget.modbus_request_s += link.request_s;
-  budget.modbus_wait_s += link.poll_sleep_s;
-}
-
 // Runs `exchange`, reconnecting after a lost link up to `retries` times.
 template <class Exchange>
 void with_reconnect(devices::InstrumentClient& client, const RunOptions& options, const Exchange& exchange) {
@@ -185,7 +179,7 @@ nlohmann::json measure_reference(const Campaign& campaign, const Plan& plan, con
   budget.tracing_s += status.measurement_time_s;
   budget.scene_build_s += status.backend_build_time_s;
   const std::string instrument_id = client.report_server_id();
-  add_link_statistics(budget, client.statistics());
+  budget.link += client.statistics();
   const double beta = campaign.instrument.detector_aperture_deg * 3.14159265358979323846 / 180.0;
   const double expected = kAlbedo / 3.14159265358979323846 * (1.0 + std::cos(beta)) / 2.0;
   const double z = status.result.brdf_stderr > 0 ? (status.result.brdf - expected) / status.result.brdf_stderr : 0.0;
@@ -377,13 +371,10 @@ RunSummary run_campaign(const Campaign& campaign, const RunOptions& options) {
   } catch (const std::exception& e) {
     if (outcome.exit_status == "success") outcome = {"fail", e.what(), 0};
   }
-  if (link) add_link_statistics(budget, link->statistics());
+  if (link) budget.link += link->statistics();
   link.reset();
   embedded.reset();
-  budget.journal_appends = journal->statistics().appends;
-  budget.journal_fsyncs = journal->statistics().fsyncs;
-  budget.journal_write_s = journal->statistics().write_s;
-  budget.journal_fsync_s = journal->statistics().fsync_s;
+  budget.journal = journal->statistics();
 
   // Outputs always come from the journal on disk: what is there is what was durably measured.
   OutputReport report;

@@ -5,6 +5,9 @@
 // The instrument's figures come over Modbus (input registers measurement_time_us and
 // backend_build_time_us): tracing is the backend's time summed over the results read; it runs
 // while the client waits on the link, so link_s contains it and link_overhead_s() is the rest.
+#include "campaign/journal.h"
+#include "devices/modbus_client.h"
+
 #include <nlohmann/json.hpp>
 
 #include <chrono>
@@ -19,18 +22,15 @@ struct TimeBudget {
   double instrument_start_s = 0.0;  // embedded instruments started in-process (their scene builds)
   double scene_build_s = 0.0;       // as the instruments report it (inside instrument_start_s when embedded)
   double tracing_s = 0.0;           // as the instrument reports it, summed over the results
-  std::uint64_t modbus_requests = 0;
-  double modbus_request_s = 0.0;  // round trips, the instrument answering included
-  double modbus_wait_s = 0.0;     // sleeps between status polls
-  std::uint64_t journal_appends = 0, journal_fsyncs = 0;
-  double journal_write_s = 0.0, journal_fsync_s = 0.0;
+  devices::LinkStatistics link;  // every client's requests (round trips, answers included) and poll sleeps
+  JournalStatistics journal;     // appends and group-commit fsyncs
   double journal_load_s = 0.0;  // reading the journal back for the outputs
   double results_s = 0.0;       // results.csv and run.jsonl
   double merl_s = 0.0;          // the MERL table: densification and merl.binary
   double plots_s = 0.0;         // plot data, scripts and gnuplot
 
   void update_wall() { wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count(); }
-  double link_s() const { return modbus_request_s + modbus_wait_s; }
+  double link_s() const { return link.request_s + link.poll_sleep_s; }
   double link_overhead_s() const;  // link time beyond the tracing
   double other_s() const;          // wall time none of the above accounts for
 

@@ -70,7 +70,7 @@ void print_budget(const std::string& name, const RunSummary& summary) {
 
 double per_point_overhead_ms(const RunSummary& s) {
   const TimeBudget& b = s.time_budget;
-  const double overhead_s = b.link_overhead_s() + b.journal_write_s + b.journal_fsync_s;
+  const double overhead_s = b.link_overhead_s() + b.journal.write_s + b.journal.fsync_s;
   return 1e3 * overhead_s / double(std::max<std::size_t>(s.measured, 1));
 }
 
