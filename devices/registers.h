@@ -62,7 +62,9 @@ constexpr Register fault_exception_count{RegisterTable::holding, 103, RegisterTy
 constexpr Register fault_fail_next_measurements{RegisterTable::holding, 104, RegisterType::u16,
                                                 "fault_fail_next_measurements", "measurements"};
 
-inline constexpr std::uint16_t table_size = 105;  // addresses 0 .. table_size-1 (with holes: 23-99)
+// Addresses 0 .. table_size-1 (with holes: 23-99): up to the last register.
+inline constexpr std::uint16_t table_size =
+    std::uint16_t(fault_fail_next_measurements.address + fault_fail_next_measurements.words());
 // The fault-injection registers: addresses fault_first .. table_size-1, mapped only on a server
 // started with fault injection on (ServerOptions::fault_injection).
 inline constexpr std::uint16_t fault_first = fault_delay_next_reply_ms.address;
@@ -104,7 +106,10 @@ constexpr Register multiple_bounce_brdf_stderr{RegisterTable::input, 41, Registe
 constexpr Register measurement_time_us{RegisterTable::input, 43, RegisterType::u32, "measurement_time_us", "us"};
 constexpr Register backend_build_time_us{RegisterTable::input, 45, RegisterType::u32, "backend_build_time_us", "us"};
 
-inline constexpr std::uint16_t table_size = 47;  // the status block: one FC04 read (≤ 125)
+// The status block, up to the last register: one FC04 read.
+inline constexpr std::uint16_t table_size =
+    std::uint16_t(backend_build_time_us.address + backend_build_time_us.words());
+static_assert(table_size <= 125, "the status block is one FC04 read");
 }  // namespace input
 
 // The hemispherical tally block (input registers, FC04, outside input::table_size): cell
